@@ -1,0 +1,3 @@
+//! The rig's supervisors: the `.fsm` machines under `fsm/`, their actions (thin
+//! glue into the numerical crates and the drivers), and the scenarios the `rig`
+//! binary runs.
