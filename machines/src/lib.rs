@@ -1,3 +1,8 @@
 //! The rig's supervisors: the `.fsm` machines under `fsm/`, their actions (thin
 //! glue into the numerical crates and the drivers), and the scenarios the `rig`
 //! binary runs.
+
+pub mod calibrate;
+pub mod teleop;
+pub mod tracker;
+pub mod view;

@@ -1,0 +1,1 @@
+//! The calibration procedure supervisor and the `rig calibrate` command. (Being built.)

@@ -1,0 +1,1 @@
+//! The visual tracker supervisor and the offline `rig track` command. (Being built.)

@@ -1,0 +1,1 @@
+//! The virtual view controller supervisor. (Being built.)
