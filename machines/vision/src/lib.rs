@@ -1,1 +1,9 @@
-//! (being built)
+//! Vision for the rig: the 10-parameter pinhole camera (chapter 4,
+//! appendix A), object models from ViSP `.cao` files with control points and
+//! visibility (section 5.4.3), a synthetic renderer of the workcell, and the
+//! camera sources (synthetic, image sequences, Video4Linux).
+
+pub mod camera;
+pub mod so3;
+
+pub use camera::{Camera, Intrinsics, Projection, Ray};
