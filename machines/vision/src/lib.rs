@@ -4,6 +4,8 @@
 //! camera sources (synthetic, image sequences, Video4Linux).
 
 pub mod camera;
+pub mod model;
 pub mod so3;
 
 pub use camera::{Camera, Intrinsics, Projection, Ray};
+pub use model::{ObjectModel, cao};

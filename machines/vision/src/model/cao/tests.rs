@@ -1,0 +1,232 @@
+use super::*;
+use approx::assert_relative_eq;
+
+const CUBE: &str = "\
+# a unit cube
+V1
+8
+0 0 0
+1 0 0
+1 1 0
+0 1 0
+0 0 1
+1 0 1
+1 1 1
+0 1 1
+0   # lines
+0   # faces from lines
+6   # faces from points
+4 0 3 2 1 name=bottom
+4 4 5 6 7 name=top
+4 0 1 5 4
+4 2 3 7 6
+4 1 2 6 5
+4 0 4 7 3
+0
+0
+";
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vision-cao-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn parse_err(text: &str) -> CaoError {
+    parse(text, Path::new("m.cao")).unwrap_err()
+}
+
+#[test]
+fn parses_a_cube_from_points() {
+    let m = parse(CUBE, Path::new("cube.cao")).unwrap();
+    assert_eq!(m.points.len(), 8);
+    assert_eq!(m.faces.len(), 6);
+    assert_eq!(m.edges.len(), 12);
+    assert_eq!(m.faces[0].name.as_deref(), Some("bottom"));
+    assert_relative_eq!(
+        m.faces[0].normal.into_inner(),
+        -Vector3::z(),
+        epsilon = 1e-12
+    );
+    assert_relative_eq!(
+        m.faces[1].normal.into_inner(),
+        Vector3::z(),
+        epsilon = 1e-12
+    );
+}
+
+#[test]
+fn faces_from_lines_follow_the_first_line() {
+    let text = "V1\n4\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n5\n0 1\n2 1\n2 3\n3 0\n0 2 name=diag\n1\n4 0 2 1 3 name=quad\n0\n";
+    let m = parse(text, Path::new("q.cao")).unwrap();
+    assert_eq!(m.faces.len(), 1);
+    assert_eq!(m.faces[0].vertices, vec![0, 1, 2, 3]);
+    assert_relative_eq!(
+        m.faces[0].normal.into_inner(),
+        Vector3::z(),
+        epsilon = 1e-12
+    );
+    // four boundary edges plus the free diagonal
+    assert_eq!(m.edges.len(), 5);
+    let diag = m.edges.iter().find(|e| (e.a, e.b) == (0, 2)).unwrap();
+    assert!(diag.faces.is_empty());
+    assert_eq!(m.ignored, crate::model::Ignored::default());
+}
+
+#[test]
+fn cylinders_and_circles_are_counted_and_ignored() {
+    let text = "V1\n3\n0 0 0\n0 0 1\n1 0 0\n0\n0\n0\n1\n0 1 0.05 name=pin\n1\n0.1 0 1 2\n";
+    let m = parse(text, Path::new("c.cao")).unwrap();
+    assert_eq!(m.ignored.cylinders, 1);
+    assert_eq!(m.ignored.circles, 1);
+    assert!(m.faces.is_empty());
+}
+
+#[test]
+fn load_composes_relative_to_the_including_file() {
+    let dir = temp_dir("load");
+    std::fs::create_dir_all(dir.join("parts")).unwrap();
+    std::fs::write(dir.join("parts/cube.cao"), CUBE).unwrap();
+    let main = "V1\nload(\"parts/cube.cao\")\nload(\"parts/cube.cao\", t=[1.0, 2.0, 3.0], tu=[0; 0; 90 deg])\n1\n5 5 5\n0\n0\n0\n";
+    std::fs::write(dir.join("main.cao"), main).unwrap();
+    let m = load(dir.join("main.cao")).unwrap();
+    assert_eq!(m.points.len(), 1 + 8 + 8);
+    assert_eq!(m.faces.len(), 12);
+    assert_eq!(m.points[0], Point3::new(5.0, 5.0, 5.0));
+    // second copy: R_z(90) * (1, 0, 0) + t = (0, 1, 0) + (1, 2, 3)
+    assert_relative_eq!(
+        m.points[1 + 8 + 1],
+        Point3::new(1.0, 3.0, 3.0),
+        epsilon = 1e-12
+    );
+    // its top face still points up
+    assert_relative_eq!(
+        m.faces[6 + 1].normal.into_inner(),
+        Vector3::z(),
+        epsilon = 1e-12
+    );
+}
+
+#[test]
+fn recursive_load_is_an_error() {
+    let dir = temp_dir("cycle");
+    std::fs::write(dir.join("a.cao"), "V1\nload(\"b.cao\")\n0\n0\n0\n0\n").unwrap();
+    std::fs::write(dir.join("b.cao"), "V1\nload(\"a.cao\")\n0\n0\n0\n0\n").unwrap();
+    let e = load(dir.join("a.cao")).unwrap_err();
+    assert!(matches!(e.kind, CaoErrorKind::IncludeCycle(_)), "{e}");
+    assert!(e.path.ends_with("b.cao"));
+    assert_eq!(e.line, 2);
+}
+
+#[test]
+fn missing_include_is_reported_at_the_load_line() {
+    let e = parse(
+        "V1\n# c\nload(\"nope.cao\")\n0\n0\n0\n0\n",
+        Path::new("/tmp/x/m.cao"),
+    )
+    .unwrap_err();
+    assert_eq!(e.line, 3);
+    assert!(matches!(e.kind, CaoErrorKind::Io(_)));
+    assert!(
+        e.to_string()
+            .starts_with("/tmp/x/m.cao:3: cannot read file"),
+        "{e}"
+    );
+}
+
+#[test]
+fn malformed_files_give_file_and_line() {
+    let cases: &[(&str, usize, &str)] = &[
+        ("", 0, "missing version"),
+        ("V2\n0\n0\n0\n0\n", 1, "unsupported version `V2`"),
+        (
+            "V1\nthree\n",
+            2,
+            "expected the number of points, found `three`",
+        ),
+        (
+            "V1\n2\n0 0 0\n1 x 0\n",
+            4,
+            "points: expected a number, found `x`",
+        ),
+        ("V1\n1\n0 0\n", 3, "points: expected 3 values, found 2"),
+        ("V1\n2\n0 0 0\n", 3, "file ends where points was expected"),
+        (
+            "V1\n1\n0 0 0\n1\n0 3\n",
+            5,
+            "lines: index 3 is out of range (1 defined)",
+        ),
+        (
+            "V1\n3\n0 0 0\n1 0 0\n0 1 0\n0\n0\n1\n3 0 1 9\n",
+            9,
+            "faces from points: index 9 is out of range",
+        ),
+        (
+            "V1\n3\n0 0 0\n1 0 0\n0 1 0\n0\n0\n1\n4 0 1 2\n",
+            9,
+            "faces from points: expected 4 values, found 3",
+        ),
+        (
+            "V1\n3\n0 0 0\n1 0 0\n2 0 0\n0\n0\n1\n3 0 1 2\n",
+            9,
+            "zero area",
+        ),
+        (
+            "V1\n3\n0 0 0\n1 0 0\n0 1 0\n2\n0 1\n1 2\n1\n2 0 1\n",
+            10,
+            "closed loop",
+        ),
+        ("V1\n0\n0\n0\n0\n0\n0\nextra\n", 8, "unexpected content"),
+        ("V1\nload(cube.cao)\n", 2, "double quotes"),
+        (
+            "V1\nload(\"a.cao\", r=[0,0,0])\n",
+            2,
+            "unknown parameter `r`",
+        ),
+        ("V1\nload(\"a.cao\", t=[0,0])\n", 2, "expected 3 values"),
+        ("V1\n1\n0 0 0\n1\n0 0\n", 5, "joins a point to itself"),
+    ];
+    for (text, line, message) in cases {
+        let e = parse_err(text);
+        assert_eq!(e.line, *line, "{text:?}: {e}");
+        assert!(
+            e.to_string().contains(message),
+            "{text:?}: got `{e}`, want `{message}`"
+        );
+        assert!(e.to_string().starts_with("m.cao:"));
+    }
+}
+
+#[test]
+fn comments_and_trailing_attributes() {
+    let text = "V1 # version\n3   # pts\n0 0 0 # p0\n1 0 0\n0 1 0\n0\n0\n1\n3 0 1 2 name=\"a face\" useLod=true\n";
+    let m = parse(text, Path::new("c.cao")).unwrap();
+    assert_eq!(m.faces[0].name.as_deref(), Some("a face"));
+}
+
+fn castle_models() -> Option<PathBuf> {
+    let d =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/visp-castle-simu/Models");
+    if d.is_dir() {
+        Some(d)
+    } else {
+        eprintln!("skipped: {} not found", d.display());
+        None
+    }
+}
+
+#[test]
+fn castle_models_load() {
+    let Some(dir) = castle_models() else { return };
+    let castle = load(dir.join("chateau.cao")).unwrap();
+    assert_eq!(castle.points.len(), 6 + 8);
+    assert_eq!(castle.faces.len(), 1 + 4);
+    assert_eq!(castle.faces[0].name.as_deref(), Some("floor"));
+    // The floor faces +y (towards the cameras of the sequence).
+    assert!(castle.faces[0].normal.y > 0.99);
+    let cube = load(dir.join("cube.cao")).unwrap();
+    assert_eq!(cube.points.len(), 10);
+    assert_eq!(cube.faces.len(), 4);
+    // Each four-sided face contributes its boundary; shared ones once.
+    assert!(cube.edges.len() >= 10 && cube.edges.len() <= 16);
+}
