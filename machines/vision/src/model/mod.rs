@@ -12,7 +12,7 @@
 
 pub mod cao;
 pub mod control;
-mod triangulate;
+pub(crate) mod triangulate;
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use std::collections::BTreeMap;
