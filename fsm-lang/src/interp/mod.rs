@@ -122,6 +122,7 @@
 
 mod engine;
 pub mod path;
+pub mod scenario;
 
 #[cfg(test)]
 pub(crate) mod builder;
