@@ -3,12 +3,24 @@
 //! - [`frame`]: the frame type every backend converts to and from;
 //! - [`map`]: the rig's frame map (identifiers, packing, scaling, range checks),
 //!   documented for people in `docs/CAN.md`;
-//! - [`load`]: worst-case bus load of the map and the fastest loop it allows.
+//! - [`load`]: worst-case bus load of the map and the fastest loop it allows;
+//! - [`bus`]: the [`CanBus`] trait and the in-process [`VirtualBus`] (broadcast,
+//!   loss, delay and error injection);
+//! - [`candump`]: candump `-l` logs of a run and their replay;
+//! - [`link`]: frames to messages per cycle, with every fault counted;
+//! - `socket` (feature `socketcan`): the real rig's SocketCAN interfaces.
 
 pub mod bits;
+pub mod bus;
+pub mod candump;
 pub mod frame;
+pub mod link;
 pub mod load;
 pub mod map;
+#[cfg(feature = "socketcan")]
+pub mod socket;
 
+pub use bus::{BusError, CanBus, Faults, Received, VirtualBus, VirtualNode};
 pub use frame::{CanFrame, FrameError};
-pub use map::{Decoded, Layout, Message};
+pub use link::{LinkCounters, LinkEvent, LinkMonitor};
+pub use map::{Decoded, Kind, Layout, Message};
