@@ -183,6 +183,18 @@ pub trait Trace {
     fn action(&mut self, _name: &'static str) {}
     /// A step ended; the actions reported since the previous step belong to it.
     fn step(&mut self, _step: &Step) {}
+    /// The start's step ended (`outcome` is [`Outcome::Init`]), with the
+    /// exception its `$entry` actions raised and the error they met, if any:
+    /// the `init` record of `fsm sim --json` carries them as `raised` and
+    /// `message`. By default the same as [`Trace::step`].
+    fn start_step(
+        &mut self,
+        step: &Step,
+        _raised: Option<&'static str>,
+        _error: Option<&'static str>,
+    ) {
+        self.step(step)
+    }
 }
 
 /// The no-op trace.
@@ -194,6 +206,14 @@ impl<T: Trace + ?Sized> Trace for &mut T {
     }
     fn step(&mut self, step: &Step) {
         (**self).step(step)
+    }
+    fn start_step(
+        &mut self,
+        step: &Step,
+        raised: Option<&'static str>,
+        error: Option<&'static str>,
+    ) {
+        (**self).start_step(step, raised, error)
     }
 }
 
@@ -248,4 +268,229 @@ pub trait StateMachine {
 
     /// The event whose name folds to `name` (case-insensitive, `-` equals `_`).
     fn event_by_name(name: &str) -> Option<Self::Event>;
+}
+
+// ---------------------------------------------------------------------------
+// Support for generated code (added by the code generator's author).
+
+/// The error of a generated `State` / `Event` `FromStr`: no such name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct UnknownName;
+
+impl fmt::Display for UnknownName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("unknown name")
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for UnknownName {}
+
+/// Libero's name equality: case-insensitive, `-` equals `_`. No allocation.
+pub fn fold_eq(a: &str, b: &str) -> bool {
+    let fold = |c: u8| {
+        if c == b'-' {
+            b'_'
+        } else {
+            c.to_ascii_lowercase()
+        }
+    };
+    a.len() == b.len() && a.bytes().zip(b.bytes()).all(|(x, y)| fold(x) == fold(y))
+}
+
+/// The domain of a transition from `source` to `target` in a state tree given
+/// by `parent` (BRIEF §3.2): the target's parent when the target is the source
+/// or one of its ancestors, the source when the target is below it, else their
+/// lowest common ancestor. `None` is the root. Generated machines use it only
+/// for `Dialog-Return`, whose target is known at run time only.
+pub fn domain<S: Copy + Eq>(source: S, target: S, parent: impl Fn(S) -> Option<S>) -> Option<S> {
+    let is_ancestor_or_self = |a: S, mut s: S| loop {
+        if s == a {
+            return true;
+        }
+        match parent(s) {
+            Some(p) => s = p,
+            None => return false,
+        }
+    };
+    if is_ancestor_or_self(target, source) {
+        return parent(target);
+    }
+    if is_ancestor_or_self(source, target) {
+        return Some(source);
+    }
+    let mut a = parent(source);
+    while let Some(s) = a {
+        if is_ancestor_or_self(s, target) {
+            return Some(s);
+        }
+        a = parent(s);
+    }
+    None
+}
+
+/// A [`Trace`] that records what a machine does as the JSON lines of
+/// `fsm sim --json` (one object per step, fields in BRIEF §4 order, compact
+/// as `serde_json::to_string` writes them), so tests compare strings.
+#[cfg(feature = "std")]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct JsonTrace {
+    actions: std::vec::Vec<&'static str>,
+    lines: std::vec::Vec<std::string::String>,
+}
+
+#[cfg(feature = "std")]
+impl JsonTrace {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// One JSON object per step, in order.
+    pub fn lines(&self) -> &[std::string::String] {
+        &self.lines
+    }
+
+    pub fn into_lines(self) -> std::vec::Vec<std::string::String> {
+        self.lines
+    }
+
+    /// Every line, each ended by `\n` (what `fsm sim --json` prints).
+    pub fn text(&self) -> std::string::String {
+        self.lines.iter().map(|l| format!("{l}\n")).collect()
+    }
+}
+
+#[cfg(feature = "std")]
+fn json_string(out: &mut std::string::String, s: Option<&str>) {
+    use core::fmt::Write;
+    let Some(s) = s else {
+        out.push_str("null");
+        return;
+    };
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            '\u{8}' => out.push_str("\\b"),
+            '\u{c}' => out.push_str("\\f"),
+            c if (c as u32) < 0x20 => {
+                let _ = write!(out, "\\u{:04x}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+}
+
+#[cfg(feature = "std")]
+impl Trace for JsonTrace {
+    fn action(&mut self, name: &'static str) {
+        self.actions.push(name);
+    }
+
+    fn step(&mut self, step: &Step) {
+        let (raised, message) = match step.outcome {
+            Outcome::Exception { raised } => (Some(raised), None),
+            Outcome::Error { message } => (None, Some(message)),
+            _ => (None, None),
+        };
+        self.record(step, raised, message);
+    }
+
+    fn start_step(
+        &mut self,
+        step: &Step,
+        raised: Option<&'static str>,
+        error: Option<&'static str>,
+    ) {
+        self.record(step, raised, error);
+    }
+}
+
+#[cfg(feature = "std")]
+impl JsonTrace {
+    fn record(&mut self, step: &Step, raised: Option<&str>, message: Option<&str>) {
+        let mut line = std::string::String::from("{\"event\":");
+        json_string(&mut line, step.event);
+        line.push_str(",\"from\":");
+        json_string(&mut line, step.from);
+        line.push_str(",\"to\":");
+        json_string(&mut line, Some(step.to));
+        line.push_str(",\"actions\":[");
+        for (i, a) in self.actions.drain(..).enumerate() {
+            if i > 0 {
+                line.push(',');
+            }
+            json_string(&mut line, Some(a));
+        }
+        line.push_str("],\"outcome\":");
+        json_string(&mut line, Some(step.outcome.as_str()));
+        if let Some(raised) = raised {
+            line.push_str(",\"raised\":");
+            json_string(&mut line, Some(raised));
+        }
+        if let Some(message) = message {
+            line.push_str(",\"message\":");
+            json_string(&mut line, Some(message));
+        }
+        line.push('}');
+        self.lines.push(line);
+    }
+}
+
+#[cfg(all(test, feature = "std"))]
+mod generated_support_tests {
+    use super::*;
+
+    #[test]
+    fn fold_eq_ignores_case_and_dash() {
+        assert!(fold_eq("Reply-OK", "reply_ok"));
+        assert!(!fold_eq("Reply-OK", "reply_okk"));
+        assert!(!fold_eq("a", "b"));
+    }
+
+    #[test]
+    fn domain_follows_the_three_cases() {
+        // 0 -> {1 -> {2}, 3}; 4 top level.
+        let parent = |s: u8| match s {
+            1 | 3 => Some(0),
+            2 => Some(1),
+            _ => None,
+        };
+        assert_eq!(domain(2, 2, parent), Some(1)); // self: target's parent
+        assert_eq!(domain(2, 0, parent), None); // ancestor: its parent
+        assert_eq!(domain(1, 2, parent), Some(1)); // descendant: local
+        assert_eq!(domain(2, 3, parent), Some(0)); // lca
+        assert_eq!(domain(2, 4, parent), None);
+    }
+
+    #[test]
+    fn json_trace_writes_sim_records() {
+        let mut t = JsonTrace::new();
+        t.step(&Step {
+            event: None,
+            from: None,
+            to: "Idle",
+            outcome: Outcome::Init,
+        });
+        t.action("A");
+        t.action("Say-\"hi\"");
+        t.step(&Step {
+            event: Some("Go"),
+            from: Some("Idle"),
+            to: "Idle",
+            outcome: Outcome::Exception { raised: "Oops" },
+        });
+        assert_eq!(
+            t.lines(),
+            [
+                r#"{"event":null,"from":null,"to":"Idle","actions":[],"outcome":"init"}"#,
+                r#"{"event":"Go","from":"Idle","to":"Idle","actions":["A","Say-\"hi\""],"outcome":"exception","raised":"Oops"}"#,
+            ]
+        );
+    }
 }
