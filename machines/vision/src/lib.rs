@@ -7,6 +7,7 @@ pub mod camera;
 pub mod model;
 pub mod so3;
 pub mod visibility;
+pub mod visp;
 
 pub use camera::{Camera, Intrinsics, Projection, Ray};
 pub use model::{ObjectModel, cao};
