@@ -2,14 +2,129 @@
 //! states and `$entry`/`$exit` rows.
 //!
 //! Stages, each with a type between it and the next:
-//! parse (pest) -> syntax tree -> lower -> [`model::Machine`] -> check ->
-//! interpreter / diagrams / formatter / code generator.
+//! parse (pest, [`syntax`]) -> syntax tree ([`syntax::ast::File`]) -> lower
+//! ([`lower`]) -> [`model::Machine`] -> check ([`check`]) ->
+//! interpreter / diagrams / formatter / table / code generator.
+//!
+//! [`compile`] runs the front end and collects every diagnostic of every
+//! stage; the machine comes back only when there is no error.
 //!
 //! This is a plain library (no `proc_macro`): the `fsm` command line, the
 //! `machine!` proc-macro, build scripts and tests all call it.
 
+pub mod check;
 pub mod codegen;
+pub mod diag;
 pub mod diagram;
+pub mod format;
 pub mod interp;
+pub mod lower;
 pub mod model;
 pub mod span;
+pub mod syntax;
+pub mod table;
+
+use diag::{Code, Diagnostic, Diagnostics, Label};
+use span::Span;
+use std::path::Path;
+
+pub use diag::Severity;
+
+/// The front end's result: the machine (when there are no errors) and every
+/// diagnostic found.
+#[derive(Clone, Debug)]
+pub struct Compiled {
+    /// `None` when [`Compiled::diagnostics`] holds an error.
+    pub machine: Option<model::Machine>,
+    pub diagnostics: Diagnostics,
+}
+
+/// The syntax tree of a file, for the formatter and other tools that need
+/// the text's layout (comments included).
+#[derive(Clone, Debug)]
+pub struct Parsed {
+    /// `None` when the bytes are not text (or nest too deeply to walk).
+    pub file: Option<syntax::ast::File>,
+    pub diagnostics: Diagnostics,
+}
+
+fn lossy(source: &[u8]) -> String {
+    String::from_utf8_lossy(source).into_owned()
+}
+
+/// Parse only: bytes -> syntax tree, with the parse diagnostics.
+pub fn parse(file_name: &str, source: &[u8]) -> Parsed {
+    let mut diags = Vec::new();
+    let file = match syntax::text_of(source) {
+        syntax::Text::NotText(at, why) => {
+            diags.push(
+                Diagnostic::new(
+                    Code::NotText,
+                    "the file is not text",
+                    Label::new(Span::new(at, at + 1), why),
+                )
+                .with_note(".fsm files are UTF-8 (or ASCII) text"),
+            );
+            None
+        }
+        syntax::Text::Ok(text, cut) => syntax::parse_text(text, cut, &mut diags),
+    };
+    let mut diagnostics = Diagnostics::new(file_name, lossy(source));
+    for d in diags {
+        diagnostics.push(d);
+    }
+    diagnostics.sort();
+    Parsed { file, diagnostics }
+}
+
+/// The whole front end: parse, lower, check. Bytes in, because input that is
+/// not text is a diagnostic, not a crash.
+pub fn compile(file_name: &str, source: &[u8]) -> Compiled {
+    let mut diags = Vec::new();
+    let machine = match syntax::text_of(source) {
+        syntax::Text::NotText(at, why) => {
+            diags.push(
+                Diagnostic::new(
+                    Code::NotText,
+                    "the file is not text",
+                    Label::new(Span::new(at, at + 1), why),
+                )
+                .with_note(".fsm files are UTF-8 (or ASCII) text"),
+            );
+            None
+        }
+        syntax::Text::Ok(text, cut) => syntax::parse_text(text, cut, &mut diags)
+            .and_then(|file| lower::lower(&file, &mut diags))
+            .inspect(|m| check::check(m, &mut diags)),
+    };
+    let mut diagnostics = Diagnostics::new(file_name, lossy(source));
+    for d in diags {
+        diagnostics.push(d);
+    }
+    diagnostics.sort();
+    let machine = machine.filter(|_| !diagnostics.has_errors());
+    Compiled {
+        machine,
+        diagnostics,
+    }
+}
+
+/// [`compile`] a file on disk; a read error becomes a diagnostic.
+pub fn compile_file(path: &Path) -> Compiled {
+    let name = path.display().to_string();
+    match std::fs::read(path) {
+        Ok(bytes) => compile(&name, &bytes),
+        Err(e) => {
+            let mut diagnostics = Diagnostics::new(&name, String::new());
+            diagnostics.push(Diagnostic::new(
+                Code::ReadError,
+                format!("cannot read the file: {e}"),
+                Label::new(Span::new(0, 0), "here"),
+            ));
+            Compiled {
+                machine: None,
+                diagnostics,
+            }
+        }
+    }
+}

@@ -51,6 +51,12 @@ id_type!(
     ActionId
 );
 
+impl EventId {
+    /// The `event` of a [`State::other`] row: `$other` names no single event,
+    /// so this is never an index into [`Machine::events`].
+    pub const OTHER: EventId = EventId(u32::MAX);
+}
+
 /// A name as first spelled in the file, with its folded lookup key.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct Name {
@@ -72,7 +78,13 @@ impl Name {
 /// Libero's name folding: case-insensitive, `-` equals `_`.
 pub fn fold(name: &str) -> String {
     name.chars()
-        .map(|c| if c == '-' { '_' } else { c.to_ascii_lowercase() })
+        .map(|c| {
+            if c == '-' {
+                '_'
+            } else {
+                c.to_ascii_lowercase()
+            }
+        })
         .collect()
 }
 
@@ -171,9 +183,10 @@ pub struct State {
     /// Rows after superstate inheritance (own rows first, then inherited ones,
     /// each in source order), one per event, `$other`/`$entry`/`$exit` excluded.
     pub rows: Vec<Row>,
-    /// The `$other` row after inheritance.
+    /// The `$other` row after inheritance (its `event` is [`EventId::OTHER`]).
     pub other: Option<Row>,
-    /// Actions of the `$entry` row (after inheritance).
+    /// Actions of the `$entry` row (after inheritance: like any row, a state
+    /// without its own `$entry` row takes its first superstate's).
     pub entry: Vec<ActionId>,
     /// Actions of the `$exit` row (after inheritance).
     pub exit: Vec<ActionId>,

@@ -1,0 +1,574 @@
+//! Parse: bytes -> syntax tree ([`ast::File`]) plus diagnostics.
+//!
+//! The pest grammar (`fsm.pest`) accepts every text; this module walks its
+//! pairs into the tree, checks the shape of every name, and reports the
+//! tokens the grammar could only swallow as strays.
+
+pub mod ast;
+
+use crate::diag::{Code, Diagnostic, Label};
+use crate::span::Span;
+use ast::{
+    ActionDecl, Block, BodyItem, Comment, File, Ident, Item, OptionLine, RowDecl, StateDecl,
+};
+use pest::Parser as _;
+use pest::iterators::Pair;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "syntax/fsm.pest"]
+struct FsmParser;
+
+/// Deepest `{ }` nesting accepted (guards the recursive grammar's stack).
+pub const MAX_NESTING: usize = 100;
+
+/// The DOS end-of-file byte: Libero stops reading there.
+pub const DOS_EOF: u8 = 0x1A;
+
+/// What happened to the bytes before parsing: the text, and where it ends.
+#[derive(Debug)]
+pub enum Text<'a> {
+    /// UTF-8 text (cut at a 0x1A byte, if any) and where the cut was.
+    Ok(&'a str, Option<usize>),
+    /// Not text: the offset of the first offending byte.
+    NotText(usize, &'static str),
+}
+
+/// Cut `source` at the first 0x1A byte and check that what is left is text.
+pub fn text_of(source: &[u8]) -> Text<'_> {
+    let cut = source.iter().position(|&b| b == DOS_EOF);
+    let bytes = &source[..cut.unwrap_or(source.len())];
+    match std::str::from_utf8(bytes) {
+        Err(e) => Text::NotText(e.valid_up_to(), "this byte is not UTF-8 text"),
+        Ok(text) => match text.find('\0') {
+            Some(at) => Text::NotText(at, "a NUL byte: this looks like a binary file"),
+            None => Text::Ok(text, cut),
+        },
+    }
+}
+
+/// Parse `text` (already checked by [`text_of`]) into a syntax tree, pushing
+/// every problem found into `diags`. `None` only when the text could not be
+/// walked at all (nesting too deep).
+pub fn parse_text(
+    text: &str,
+    eof_marker: Option<usize>,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<File> {
+    if let Some(at) = too_deep(text) {
+        diags.push(Diagnostic::new(
+            Code::NestingTooDeep,
+            format!("blocks nest deeper than {MAX_NESTING} levels"),
+            Label::new(Span::new(at, at + 1), "this `{` is too deep"),
+        ));
+        return None;
+    }
+    let mut pairs = match FsmParser::parse(Rule::file, text) {
+        Ok(p) => p,
+        Err(e) => {
+            // The grammar is total; this is a safety net, not a path we expect.
+            let at = match e.location {
+                pest::error::InputLocation::Pos(p) => p,
+                pest::error::InputLocation::Span((s, _)) => s,
+            };
+            diags.push(Diagnostic::new(
+                Code::UnexpectedToken,
+                "the file could not be parsed",
+                Label::new(Span::new(at, at), "here"),
+            ));
+            return None;
+        }
+    };
+    let file_pair = pairs.next()?;
+    let comments = collect_comments(text, file_pair.clone());
+    let mut b = Builder { diags };
+    let items = b.items(file_pair.into_inner(), true);
+    Some(File {
+        items,
+        comments,
+        eof_marker,
+    })
+}
+
+/// The first `{` deeper than [`MAX_NESTING`], ignoring comments.
+fn too_deep(text: &str) -> Option<usize> {
+    let mut depth = 0usize;
+    for (line_start, line) in line_starts(text) {
+        let code = line.split('!').next().unwrap_or("");
+        for (i, c) in code.char_indices() {
+            match c {
+                '{' => {
+                    depth += 1;
+                    if depth > MAX_NESTING {
+                        return Some(line_start + i);
+                    }
+                }
+                '}' => depth = depth.saturating_sub(1),
+                _ => {}
+            }
+        }
+    }
+    None
+}
+
+fn line_starts(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    let mut start = 0;
+    text.split('\n').map(move |line| {
+        let s = start;
+        start += line.len() + 1;
+        (s, line)
+    })
+}
+
+fn collect_comments(text: &str, file: Pair<'_, Rule>) -> Vec<Comment> {
+    file.into_inner()
+        .flatten()
+        .filter(|p| p.as_rule() == Rule::COMMENT)
+        .map(|p| {
+            let span = span_of(&p);
+            let line_start = text[..span.start].rfind('\n').map_or(0, |i| i + 1);
+            let trailing = !text[line_start..span.start].trim().is_empty();
+            Comment {
+                text: p.as_str().trim_end_matches('\r').to_string(),
+                span: Span::new(
+                    span.start,
+                    span.start + p.as_str().trim_end_matches('\r').len(),
+                ),
+                trailing,
+            }
+        })
+        .collect()
+}
+
+fn span_of(p: &Pair<'_, Rule>) -> Span {
+    let s = p.as_span();
+    Span::new(s.start(), s.end())
+}
+
+fn ident(p: &Pair<'_, Rule>) -> Ident {
+    Ident {
+        text: p.as_str().to_string(),
+        span: span_of(p),
+    }
+}
+
+/// The characters Libero accepts in a token.
+pub fn is_token_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || "_-()<>+$:".contains(c)
+}
+
+/// A well-formed name: a letter, then letters, digits, `-` or `_`, ending in
+/// a letter or digit.
+pub fn is_valid_name(name: &str) -> bool {
+    let b = name.as_bytes();
+    match (b.first(), b.last()) {
+        (Some(f), Some(l)) => {
+            f.is_ascii_alphabetic()
+                && l.is_ascii_alphanumeric()
+                && b.iter()
+                    .all(|c| c.is_ascii_alphanumeric() || *c == b'-' || *c == b'_')
+        }
+        _ => false,
+    }
+}
+
+/// The special events written with a `$`.
+pub fn is_special_event(name: &str) -> bool {
+    matches!(
+        crate::model::fold(name).as_str(),
+        "$other" | "$entry" | "$exit"
+    )
+}
+
+struct Builder<'d> {
+    diags: &'d mut Vec<Diagnostic>,
+}
+
+impl Builder<'_> {
+    fn push(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    /// Report a bad character inside a word, if there is one; true if clean.
+    fn check_chars(&mut self, id: &Ident) -> bool {
+        match id.text.char_indices().find(|&(_, c)| !is_token_char(c)) {
+            Some((i, c)) => {
+                let at = id.span.start + i;
+                self.push(
+                    Diagnostic::new(
+                        Code::InvalidCharacter,
+                        format!("invalid character `{}`", c.escape_default()),
+                        Label::new(Span::new(at, at + c.len_utf8()), "not allowed here"),
+                    )
+                    .with_help("names use letters, digits, `-` and `_`; a comment starts with `!`"),
+                );
+                false
+            }
+            None => true,
+        }
+    }
+
+    /// Check a state, superstate, target or action name.
+    fn check_name(&mut self, id: &Ident, what: &str) {
+        if self.check_chars(id) && !is_valid_name(&id.text) {
+            self.push(
+                Diagnostic::new(
+                    Code::InvalidName,
+                    format!("invalid {what} name `{}`", id.text),
+                    Label::new(id.span, "not a valid name"),
+                )
+                .with_help("a name starts with a letter, ends with a letter or digit, and holds only letters, digits, `-` and `_`"),
+            );
+        }
+    }
+
+    fn check_event_name(&mut self, id: &Ident) {
+        if id.text.starts_with('$') && self.check_chars(id) {
+            if !is_special_event(&id.text) {
+                self.push(
+                    Diagnostic::new(
+                        Code::InvalidName,
+                        format!("unknown special event `{}`", id.text),
+                        Label::new(id.span, "not a special event"),
+                    )
+                    .with_help("the special events are `$other`, `$entry` and `$exit`"),
+                );
+            }
+        } else if !id.text.starts_with('$') {
+            self.check_name(id, "event");
+        }
+    }
+
+    /// Items of the file (`top`) or of a block.
+    fn items<'i>(&mut self, pairs: impl Iterator<Item = Pair<'i, Rule>>, top: bool) -> Vec<Item> {
+        let mut items = Vec::new();
+        for p in pairs {
+            match p.as_rule() {
+                Rule::option => items.push(Item::Option(option(&p))),
+                Rule::state => items.push(Item::State(self.state(p))),
+                Rule::stray_row => self.stray_row(p),
+                Rule::stray_close => self.push(Diagnostic::new(
+                    Code::UnmatchedBrace,
+                    "unmatched `}`",
+                    Label::new(span_of(&p), "no `{` is open here"),
+                )),
+                Rule::stray_top | Rule::stray_block => self.stray(p, top),
+                _ => {}
+            }
+        }
+        items
+    }
+
+    fn stray_row(&mut self, p: Pair<'_, Rule>) {
+        let span = span_of(&p);
+        let what = match p.into_inner().next().map(|i| i.as_rule()) {
+            Some(Rule::action) => "an action line",
+            _ => "a row",
+        };
+        self.push(
+            Diagnostic::new(
+                Code::RowOutsideState,
+                format!("{what} outside a state"),
+                Label::new(span, "no state header before this"),
+            )
+            .with_help("rows follow a state header such as `Ready:`"),
+        );
+    }
+
+    fn stray(&mut self, p: Pair<'_, Rule>, top: bool) {
+        let Some(tok) = p.into_inner().next() else {
+            return;
+        };
+        let id = ident(&tok);
+        match tok.as_rule() {
+            Rule::open if top => self.push(
+                Diagnostic::new(
+                    Code::UnexpectedToken,
+                    "`{` without a state",
+                    Label::new(id.span, "a block must follow a state's rows"),
+                )
+                .with_help("write the parent state's header before its block"),
+            ),
+            Rule::open => self.push(Diagnostic::new(
+                Code::UnexpectedToken,
+                "`{` without a state",
+                Label::new(id.span, "a block must follow a state's rows"),
+            )),
+            Rule::colon => self.push(Diagnostic::new(
+                Code::UnexpectedToken,
+                "unexpected `:`",
+                Label::new(id.span, "no state name before this"),
+            )),
+            _ => {
+                if self.check_chars(&id) {
+                    self.push(
+                        Diagnostic::new(
+                            Code::UnexpectedToken,
+                            format!("unexpected `{}`", id.text),
+                            Label::new(id.span, "expected a state header `Name:` or an option"),
+                        )
+                        .with_help("a state header ends with `:`"),
+                    );
+                }
+            }
+        }
+    }
+
+    fn state(&mut self, p: Pair<'_, Rule>) -> StateDecl {
+        let mut inner = p.into_inner();
+        let header = inner.next();
+        let (name, header_span) = match header {
+            Some(h) => {
+                let span = span_of(&h);
+                let name = h.into_inner().next().map(|n| ident(&n));
+                (
+                    name.unwrap_or(Ident {
+                        text: String::new(),
+                        span,
+                    }),
+                    span,
+                )
+            }
+            None => (
+                Ident {
+                    text: String::new(),
+                    span: Span::default(),
+                },
+                Span::default(),
+            ),
+        };
+        self.check_name(&name, "state");
+        let mut decl = StateDecl {
+            name,
+            header: header_span,
+            supers: Vec::new(),
+            body: Vec::new(),
+            block: None,
+        };
+        for b in inner {
+            let span = span_of(&b);
+            match b.as_rule() {
+                Rule::superref => {
+                    let text = b.as_str();
+                    let id = Ident {
+                        text: text[1..text.len() - 1].to_string(),
+                        span: Span::new(span.start + 1, span.end - 1),
+                    };
+                    self.check_name(&id, "superstate");
+                    if !decl.body.is_empty() || decl.block.is_some() {
+                        self.push(
+                            Diagnostic::new(
+                                Code::MisplacedSuperstate,
+                                format!(
+                                    "superstate `<{}>` after the rows of `{}`",
+                                    id.text, decl.name.text
+                                ),
+                                Label::new(span, "must follow the state header"),
+                            )
+                            .with_secondary(Label::new(decl.header, "the state header")),
+                        );
+                    }
+                    decl.supers.push(id);
+                }
+                Rule::row => {
+                    let row = self.row(b);
+                    if let Some(block) = &decl.block {
+                        self.push(
+                            Diagnostic::new(
+                                Code::RowAfterBlock,
+                                format!("row after the child block of `{}`", decl.name.text),
+                                Label::new(span, "rows must come before the block"),
+                            )
+                            .with_secondary(Label::new(block.open, "the block opens here")),
+                        );
+                    }
+                    if let Some(row) = row {
+                        decl.body.push(BodyItem::Row(row));
+                    }
+                }
+                Rule::unmarked_row => {
+                    let first = b.into_inner().next();
+                    let at = first.as_ref().map_or(span, span_of);
+                    self.push(
+                        Diagnostic::new(
+                            Code::MissingMarker,
+                            "row without a `(--)` marker",
+                            Label::new(at, "expected `(--)` before the event"),
+                        )
+                        .with_help(format!("write `(--) {}`", first.map_or("", |f| f.as_str()))),
+                    );
+                }
+                Rule::option => decl.body.push(BodyItem::Option(option(&b))),
+                Rule::block => {
+                    let block = self.block(b);
+                    if let Some(first) = &decl.block {
+                        self.push(
+                            Diagnostic::new(
+                                Code::RowAfterBlock,
+                                format!("second child block for `{}`", decl.name.text),
+                                Label::new(block.open, "a state has at most one block"),
+                            )
+                            .with_secondary(Label::new(first.open, "the first block")),
+                        );
+                    } else {
+                        decl.block = Some(block);
+                    }
+                }
+                Rule::stray_body => self.stray_body(b, &decl),
+                _ => {}
+            }
+        }
+        decl
+    }
+
+    fn stray_body(&mut self, p: Pair<'_, Rule>, decl: &StateDecl) {
+        let Some(tok) = p.into_inner().next() else {
+            return;
+        };
+        let id = ident(&tok);
+        match tok.as_rule() {
+            Rule::colon => self.push(Diagnostic::new(
+                Code::UnexpectedToken,
+                "unexpected `:`",
+                Label::new(id.span, "no state name before this"),
+            )),
+            Rule::action => self.push(
+                Diagnostic::new(
+                    Code::UnexpectedToken,
+                    "action line without a row",
+                    Label::new(id.span, "no `(--) Event ->` row before this"),
+                )
+                .with_secondary(Label::new(decl.header, "in this state")),
+            ),
+            _ => {
+                if self.check_chars(&id) {
+                    self.push(
+                        Diagnostic::new(
+                            Code::UnexpectedToken,
+                            format!("unexpected `{}`", id.text),
+                            Label::new(
+                                id.span,
+                                "expected a row `(--) Event -> Next`, `+ Action` or a state header",
+                            ),
+                        )
+                        .with_help("a state header ends with `:`; a row starts with `(--)`"),
+                    );
+                }
+            }
+        }
+    }
+
+    fn row(&mut self, p: Pair<'_, Rule>) -> Option<RowDecl> {
+        let span = span_of(&p);
+        let mut marker = None;
+        let mut event = None;
+        let mut arrow = None;
+        let mut target = None;
+        let mut actions = Vec::new();
+        let mut end = span.start;
+        for part in p.into_inner() {
+            match part.as_rule() {
+                Rule::marker => {
+                    end = span_of(&part).end;
+                    marker = Some(ident(&part));
+                }
+                Rule::event => {
+                    let id = part.into_inner().next().map(|n| ident(&n));
+                    if let Some(id) = id {
+                        end = id.span.end;
+                        self.check_event_name(&id);
+                        event = Some(id);
+                    }
+                }
+                Rule::arrow => {
+                    end = span_of(&part).end;
+                    arrow = Some(span_of(&part));
+                }
+                Rule::target => {
+                    if let Some(id) = part.into_inner().next().map(|n| ident(&n)) {
+                        end = id.span.end;
+                        self.check_name(&id, "state");
+                        target = Some(id);
+                    }
+                }
+                Rule::action => actions.push(self.action(part)),
+                _ => {}
+            }
+        }
+        let marker = marker?;
+        let Some(event) = event else {
+            self.push(
+                Diagnostic::new(
+                    Code::MissingEvent,
+                    "row without an event name",
+                    Label::new(marker.span, "expected an event name after this"),
+                )
+                .with_help("write `(--) Event -> Next`"),
+            );
+            return None;
+        };
+        Some(RowDecl {
+            marker,
+            event,
+            arrow,
+            target,
+            actions,
+            span: Span::new(span.start, end),
+        })
+    }
+
+    fn action(&mut self, p: Pair<'_, Rule>) -> ActionDecl {
+        let mut plus = span_of(&p);
+        let mut name = None;
+        for part in p.into_inner() {
+            match part.as_rule() {
+                Rule::plus => plus = span_of(&part),
+                Rule::action_name => {
+                    if let Some(id) = part.into_inner().next().map(|n| ident(&n)) {
+                        self.check_name(&id, "action");
+                        name = Some(id);
+                    }
+                }
+                _ => {}
+            }
+        }
+        ActionDecl { plus, name }
+    }
+
+    fn block(&mut self, p: Pair<'_, Rule>) -> Block {
+        let mut inner = p.into_inner().peekable();
+        let open = inner.next().map_or(Span::default(), |o| span_of(&o));
+        let mut close = None;
+        let mut rest = Vec::new();
+        for part in inner {
+            if part.as_rule() == Rule::close {
+                close = Some(span_of(&part));
+            } else {
+                rest.push(part);
+            }
+        }
+        let items = self.items(rest.into_iter(), false);
+        if close.is_none() {
+            self.push(
+                Diagnostic::new(
+                    Code::UnclosedBrace,
+                    "unclosed `{`",
+                    Label::new(open, "this block is never closed"),
+                )
+                .with_help("add a `}` after the block's last child state"),
+            );
+        }
+        Block { open, close, items }
+    }
+}
+
+fn option(p: &Pair<'_, Rule>) -> OptionLine {
+    let text = p.as_str();
+    let lead = text.chars().next().unwrap_or('-');
+    let body = text.get(lead.len_utf8()..).unwrap_or("").trim_end();
+    let start = p.as_span().start();
+    OptionLine {
+        lead,
+        text: body.to_string(),
+        span: Span::new(start, start + lead.len_utf8() + body.len()),
+    }
+}
