@@ -1,0 +1,196 @@
+//! Generation-time analysis: everything about dispatch that does not depend on
+//! run-time values is decided here, once, from the model.
+//!
+//! Only leaves are ever active, so for every (leaf, event) pair the row that
+//! runs is fixed: the leaf's own rows, then its ancestors', then `Defaults`
+//! (BRIEF §3.2). So is the transition's domain, hence the exact list of states
+//! exited and entered. The generator turns each distinct (row actions, exits,
+//! entries, final leaf) combination into one straight-line block, and the
+//! dispatch into a `match` from (leaf, event) to that block. At run time
+//! nothing is searched; only `Dialog-Return`, whose target comes off the stack,
+//! walks the state tree.
+
+use crate::model::{ActionId, EventId, Machine, Row, StateId, Target};
+use std::collections::BTreeMap;
+
+/// The whole dispatch of a machine, decided at generation time.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Plan {
+    /// For every leaf (in id order), which transition each handled event runs.
+    pub leaves: Vec<LeafDispatch>,
+    /// Distinct transitions, in order of first use (leaf order, then event order).
+    pub transitions: Vec<Transition>,
+    /// Distinct row action lists, in order of first use.
+    pub lists: Vec<Vec<ActionId>>,
+    /// States entered when the machine starts, outermost first (all of them,
+    /// whether or not they have `$entry` actions).
+    pub init_path: Vec<StateId>,
+    /// The leaf the machine starts in.
+    pub init_leaf: StateId,
+}
+
+/// What one leaf does with each event it (or an ancestor, or `Defaults`) handles.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LeafDispatch {
+    pub leaf: StateId,
+    /// Groups of events that run the same transition, in order of each
+    /// group's first event. Events in no group are unhandled.
+    pub arms: Vec<(Vec<EventId>, usize)>,
+}
+
+/// One executable transition: a row's actions, then (for a row with a next
+/// state) the exits and entries from a known leaf.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Transition {
+    /// Index into [`Plan::lists`].
+    pub list: usize,
+    /// `None` for a blank next state (an internal transition).
+    pub goto: Option<Goto>,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Goto {
+    /// States left, innermost first, that have `$exit` actions.
+    pub exits: Vec<StateId>,
+    /// States entered, outermost first (initial descent included), that have
+    /// `$entry` actions.
+    pub entries: Vec<StateId>,
+    /// The active leaf afterwards.
+    pub leaf: StateId,
+}
+
+/// The row that runs for `event` when `leaf` is active, and its source state
+/// for the transition domain (the state owning the row; the leaf itself for a
+/// `Defaults` row).
+pub fn resolve(machine: &Machine, leaf: StateId, event: EventId) -> Option<(&Row, StateId)> {
+    machine
+        .ancestors_inclusive(leaf)
+        .find_map(|s| machine.row_for(s, event).map(|r| (r, s)))
+        .or_else(|| {
+            let defaults = machine.defaults?;
+            machine.row_for(defaults, event).map(|r| (r, leaf))
+        })
+}
+
+/// The domain of a transition from `source` to `target` (BRIEF §3.2); `None`
+/// is the root, above every top-level state.
+pub fn domain(machine: &Machine, source: StateId, target: StateId) -> Option<StateId> {
+    if machine.is_ancestor_or_self(target, source) {
+        machine.state(target).parent
+    } else if machine.is_ancestor_or_self(source, target) {
+        Some(source)
+    } else {
+        lowest_common_ancestor(machine, source, target)
+    }
+}
+
+/// The deepest state that is an ancestor-or-self of both, if any.
+pub fn lowest_common_ancestor(machine: &Machine, a: StateId, b: StateId) -> Option<StateId> {
+    machine
+        .ancestors_inclusive(a)
+        .find(|&s| machine.is_ancestor_or_self(s, b))
+}
+
+/// States exited going from the active `leaf` up to, not including, `domain`,
+/// innermost first.
+pub fn exit_path(machine: &Machine, leaf: StateId, domain: Option<StateId>) -> Vec<StateId> {
+    machine
+        .ancestors_inclusive(leaf)
+        .take_while(|&s| Some(s) != domain)
+        .collect()
+}
+
+/// States entered going from below `domain` down to `target`, outermost first;
+/// with `descend`, then through initial children down to a leaf.
+pub fn entry_path(
+    machine: &Machine,
+    domain: Option<StateId>,
+    target: StateId,
+    descend: bool,
+) -> Vec<StateId> {
+    let mut path: Vec<StateId> = machine
+        .ancestors_inclusive(target)
+        .take_while(|&s| Some(s) != domain)
+        .collect();
+    path.reverse();
+    if descend {
+        let mut s = target;
+        while let Some(&child) = machine.state(s).children.first() {
+            path.push(child);
+            s = child;
+        }
+    }
+    path
+}
+
+/// Every leaf, in id order.
+pub fn leaves(machine: &Machine) -> Vec<StateId> {
+    machine
+        .state_ids()
+        .filter(|&s| machine.state(s).is_leaf())
+        .collect()
+}
+
+impl Plan {
+    pub fn new(machine: &Machine) -> Plan {
+        let mut lists: Vec<Vec<ActionId>> = Vec::new();
+        let mut list_index: BTreeMap<Vec<ActionId>, usize> = BTreeMap::new();
+        let mut transitions: Vec<Transition> = Vec::new();
+        let mut transition_index: BTreeMap<Transition, usize> = BTreeMap::new();
+        let has_exit = |s: &StateId| !machine.state(*s).exit.is_empty();
+        let has_entry = |s: &StateId| !machine.state(*s).entry.is_empty();
+
+        let mut leaf_plans = Vec::new();
+        for leaf in leaves(machine) {
+            let mut arms: Vec<(Vec<EventId>, usize)> = Vec::new();
+            for event in machine.event_ids() {
+                let Some((row, source)) = resolve(machine, leaf, event) else {
+                    continue;
+                };
+                let list = *list_index.entry(row.actions.clone()).or_insert_with(|| {
+                    lists.push(row.actions.clone());
+                    lists.len() - 1
+                });
+                let goto = match row.target {
+                    Target::Stay => None,
+                    Target::State(target) => {
+                        let dom = domain(machine, source, target);
+                        Some(Goto {
+                            exits: exit_path(machine, leaf, dom)
+                                .into_iter()
+                                .filter(has_exit)
+                                .collect(),
+                            entries: entry_path(machine, dom, target, true)
+                                .into_iter()
+                                .filter(has_entry)
+                                .collect(),
+                            leaf: machine.initial_leaf(target),
+                        })
+                    }
+                };
+                let transition = Transition { list, goto };
+                let index = *transition_index
+                    .entry(transition.clone())
+                    .or_insert_with(|| {
+                        transitions.push(transition);
+                        transitions.len() - 1
+                    });
+                match arms.iter_mut().find(|(_, t)| *t == index) {
+                    Some((events, _)) => events.push(event),
+                    None => arms.push((vec![event], index)),
+                }
+            }
+            leaf_plans.push(LeafDispatch { leaf, arms });
+        }
+
+        let init_leaf = machine.initial_leaf(machine.initial);
+        let init_path = entry_path(machine, None, machine.initial, true);
+        Plan {
+            leaves: leaf_plans,
+            transitions,
+            lists,
+            init_path,
+            init_leaf,
+        }
+    }
+}

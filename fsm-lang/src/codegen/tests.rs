@@ -1,0 +1,234 @@
+//! Unit tests of the plan and the emitter on models built in code.
+
+use super::plan::{Plan, domain, entry_path, exit_path, resolve};
+use super::*;
+use crate::model::*;
+use crate::span::Span;
+
+/// A tiny model builder: states by name with an optional parent, rows as
+/// (state, event, next or "", actions).
+pub(crate) fn build(
+    states: &[(&str, Option<&str>)],
+    rows: &[(&str, &str, &str, &[&str])],
+    entries: &[(&str, &[&str])],
+    exits: &[(&str, &[&str])],
+) -> Machine {
+    let sid = |n: &str| StateId(states.iter().position(|s| s.0 == n).unwrap() as u32);
+    let mut events: Vec<Event> = Vec::new();
+    let mut actions: Vec<Action> = Vec::new();
+    let mut action = |n: &str| {
+        let key = fold(n);
+        match actions.iter().position(|a| a.name.key == key) {
+            Some(i) => ActionId(i as u32),
+            None => {
+                actions.push(Action {
+                    name: Name::new(n),
+                    builtin: Builtin::from_key(&key),
+                    span: Span::default(),
+                });
+                ActionId(actions.len() as u32 - 1)
+            }
+        }
+    };
+    let mut st: Vec<State> = states
+        .iter()
+        .map(|(n, p)| State {
+            name: Name::new(n),
+            span: Span::default(),
+            parent: p.map(sid),
+            children: Vec::new(),
+            superstates: Vec::new(),
+            depth: 0,
+            rows: Vec::new(),
+            other: None,
+            entry: Vec::new(),
+            exit: Vec::new(),
+        })
+        .collect();
+    for i in 0..st.len() {
+        if let Some(p) = st[i].parent {
+            st[p.index()].children.push(StateId(i as u32));
+            st[i].depth = st[p.index()].depth + 1;
+        }
+    }
+    for (s, list) in entries {
+        st[sid(s).index()].entry = list.iter().map(|a| action(a)).collect();
+    }
+    for (s, list) in exits {
+        st[sid(s).index()].exit = list.iter().map(|a| action(a)).collect();
+    }
+    for (s, e, next, list) in rows {
+        let acts: Vec<ActionId> = list.iter().map(|a| action(a)).collect();
+        let target = if next.is_empty() {
+            Target::Stay
+        } else {
+            Target::State(sid(next))
+        };
+        let row = |event| Row {
+            event,
+            target,
+            actions: acts.clone(),
+            span: Span::default(),
+            defined_in: sid(s),
+        };
+        if *e == "$other" {
+            st[sid(s).index()].other = Some(row(EventId(0)));
+        } else {
+            let key = fold(e);
+            let ev = match events.iter().position(|x| x.name.key == key) {
+                Some(i) => EventId(i as u32),
+                None => {
+                    events.push(Event {
+                        name: Name::new(e),
+                        span: Span::default(),
+                    });
+                    EventId(events.len() as u32 - 1)
+                }
+            };
+            st[sid(s).index()].rows.push(row(ev));
+        }
+    }
+    let defaults = st
+        .iter()
+        .position(|s| s.name.key == "defaults" && s.parent.is_none());
+    Machine {
+        options: Vec::new(),
+        states: st,
+        events,
+        actions,
+        initial: StateId(0),
+        defaults: defaults.map(|d| StateId(d as u32)),
+    }
+}
+
+/// Three levels: Top { Mid { Leaf-A, Leaf-B }, Leaf-C }, Other, Defaults.
+pub(crate) fn nested() -> Machine {
+    build(
+        &[
+            ("Top", None),
+            ("Mid", Some("Top")),
+            ("Leaf-A", Some("Mid")),
+            ("Leaf-B", Some("Mid")),
+            ("Leaf-C", Some("Top")),
+            ("Other", None),
+            ("Defaults", None),
+        ],
+        &[
+            ("Leaf-A", "Go", "Leaf-B", &["Step"]),
+            ("Leaf-B", "Go", "Leaf-C", &["Step"]),
+            ("Mid", "Up", "Top", &[]),
+            ("Mid", "Down", "Leaf-B", &[]),
+            ("Top", "Away", "Other", &["Leave"]),
+            ("Other", "Back", "Mid", &[]),
+            ("Defaults", "Ping", "", &["Reply-Ok"]),
+            ("Defaults", "Quit", "", &["Terminate-The-Program"]),
+        ],
+        &[
+            ("Top", &["Enter-Top"]),
+            ("Mid", &["Enter-Mid"]),
+            ("Leaf-B", &["Enter-B"]),
+        ],
+        &[("Mid", &["Exit-Mid"]), ("Leaf-A", &["Exit-A"])],
+    )
+}
+
+fn id(m: &Machine, n: &str) -> StateId {
+    m.find_state(n).unwrap()
+}
+
+#[test]
+fn rows_are_resolved_leaf_first_then_ancestors_then_defaults() {
+    let m = nested();
+    let a = id(&m, "Leaf-A");
+    let up = m.find_event("Up").unwrap();
+    let (row, source) = resolve(&m, a, up).unwrap();
+    assert_eq!(source, id(&m, "Mid"));
+    assert_eq!(row.target, Target::State(id(&m, "Top")));
+    let ping = m.find_event("Ping").unwrap();
+    assert_eq!(resolve(&m, a, ping).unwrap().1, a);
+    let back = m.find_event("Back").unwrap();
+    assert!(resolve(&m, a, back).is_none());
+}
+
+#[test]
+fn domains_follow_brief_3_2() {
+    let m = nested();
+    let (top, mid, a, b, c, other) = (
+        id(&m, "Top"),
+        id(&m, "Mid"),
+        id(&m, "Leaf-A"),
+        id(&m, "Leaf-B"),
+        id(&m, "Leaf-C"),
+        id(&m, "Other"),
+    );
+    // Target an ancestor of the source: exit and re-enter it.
+    assert_eq!(domain(&m, mid, top), None);
+    // Target below the source: local.
+    assert_eq!(domain(&m, mid, b), Some(mid));
+    assert_eq!(domain(&m, a, c), Some(top));
+    assert_eq!(domain(&m, top, other), None);
+    assert_eq!(exit_path(&m, a, Some(top)), [a, mid]);
+    assert_eq!(entry_path(&m, None, mid, true), [top, mid, a]);
+    assert_eq!(entry_path(&m, Some(mid), b, false), [b]);
+}
+
+#[test]
+fn the_plan_precomputes_exits_and_entries() {
+    let m = nested();
+    let plan = Plan::new(&m);
+    let a = id(&m, "Leaf-A");
+    let leaf_a = plan.leaves.iter().find(|l| l.leaf == a).unwrap();
+    let up = m.find_event("Up").unwrap();
+    let (_, t) = leaf_a.arms.iter().find(|(e, _)| e.contains(&up)).unwrap();
+    let goto = plan.transitions[*t].goto.as_ref().unwrap();
+    // Up from Leaf-A: row of Mid targeting Top: exit A, Mid, Top(no $exit);
+    // enter Top, Mid, Leaf-A.
+    assert_eq!(goto.exits, [a, id(&m, "Mid")]);
+    assert_eq!(goto.entries, [id(&m, "Top"), id(&m, "Mid")]);
+    assert_eq!(goto.leaf, a);
+    assert_eq!(plan.init_path, [id(&m, "Top"), id(&m, "Mid"), a]);
+}
+
+#[test]
+fn defaults_rows_dedupe_across_leaves() {
+    let m = nested();
+    let plan = Plan::new(&m);
+    let ping = m.find_event("Ping").unwrap();
+    let ts: Vec<usize> = plan
+        .leaves
+        .iter()
+        .map(|l| l.arms.iter().find(|(e, _)| e.contains(&ping)).unwrap().1)
+        .collect();
+    assert!(ts.windows(2).all(|w| w[0] == w[1]), "{ts:?}");
+}
+
+#[test]
+fn the_expansion_parses_and_names_things() {
+    let m = nested();
+    let text = expand_machine(&m, &GenOptions::new("nested")).unwrap();
+    assert!(text.contains("pub mod nested"));
+    assert!(text.contains("fn enter_top("));
+    assert!(text.contains("LeafA"));
+    assert!(
+        !text.contains("fn reply_ok("),
+        "built-ins are not user methods"
+    );
+    assert!(!text.contains("fn terminate_the_program("));
+}
+
+#[test]
+fn the_expansion_is_deterministic() {
+    let m = nested();
+    let a = expand_machine(&m, &GenOptions::new("nested")).unwrap();
+    let b = expand_machine(&m, &GenOptions::new("nested")).unwrap();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn module_names_are_snake_case_stems() {
+    assert_eq!(
+        module_name(Path::new("fsm/Visual-Tracker.fsm")),
+        "visual_tracker"
+    );
+    assert_eq!(module_name(Path::new("type.fsm")), "type");
+}
