@@ -1,0 +1,659 @@
+//! The tracking cycle of chapter 5 for any number of calibrated cameras and
+//! objects.
+//!
+//! Per frame and object:
+//!
+//! 1. **Predict** with the constant-velocity filter ([`crate::kalman`]).
+//! 2. **Visibility** of the control points in every camera at the predicted
+//!    poses, every object's faces occluding the others (section 5.4.3).
+//! 3. Three **iterations** (section 5.3.2) of:
+//!    - project each visible control point with its image Jacobian
+//!      `J = ∂(u, v)/∂δs` (`δs = [v; ω]`, translation then rotation about the
+//!      object origin in world axes, section 5.2.2) and the unit normal `n̂`
+//!      of the projected edge;
+//!    - **search** along the cardinal direction nearest `n̂`
+//!      ([`crate::edge_search`]); on the first iteration within the gated
+//!      window `γ √S`, `S = aPaᵀ + r`, `a = n̂ᵀJ` (section 5.4.4), later within
+//!      a small fixed window;
+//!    - **robust collinearity** per model line and camera
+//!      ([`crate::collinearity`]);
+//!    - **robust pose** by LMedS ([`crate::pose_solve::lmeds`]);
+//!    - **least squares** on the inliers for `δs` (equation 5.2 stacked over
+//!      cameras, section 5.2.3) and the pose increment.
+//! 4. **Kalman update** with the iterated pose as an absolute measurement
+//!    (section 5.3.3). The filter only predicts; the pose reported is the
+//!    iterated one, and the displayed pose is that pose lightly smoothed.
+//!
+//! When too few measurements survive, the object keeps its predicted pose and
+//! is reported as not tracked for that frame.
+
+use crate::collinearity::{CollinearityConfig, robust_line};
+use crate::edge_search::{EdgeProbe, GrayView, SearchConfig, search};
+use crate::kalman::{PoseFilter, PoseNoise, ProcessNoise};
+use crate::pose_solve::{LmedsConfig, Row, least_squares, lmeds};
+use crate::report::{
+    CameraCounts, FrameReport, IterationReport, ObjectReport, StageTimes, pose_array,
+};
+use nalgebra::{Isometry3, Point2, SMatrix, Vector2, Vector6};
+use rand::{SeedableRng, rngs::SmallRng};
+use std::time::Instant;
+use vision::camera::apply_pose_increment;
+use vision::model::control::{ControlPoint, Placement, Spacing};
+use vision::visibility::{Occluders, VisibilityConfig, view};
+use vision::{Camera, ObjectModel};
+
+/// Which robust stages run (the four cases of Figure 5.6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct RobustStages {
+    /// Robust collinearity per model line.
+    pub lines: bool,
+    /// LMedS over the stacked rows.
+    pub pose: bool,
+}
+
+impl RobustStages {
+    /// Both stages on (the tracker's normal mode).
+    pub const BOTH: RobustStages = RobustStages {
+        lines: true,
+        pose: true,
+    };
+    /// Both stages off (plain RAPiD).
+    pub const NONE: RobustStages = RobustStages {
+        lines: false,
+        pose: false,
+    };
+}
+
+/// Everything the cycle can be tuned by.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackerConfig {
+    /// Pose-update iterations per frame (thesis: 3).
+    pub iterations: usize,
+    /// Gate on the innovation, in standard deviations (thesis: 3).
+    pub gamma: f64,
+    /// Search half-length limits on the first iteration, pixels.
+    pub min_radius: f64,
+    /// Upper limit of the gated window (thesis: 20 px).
+    pub max_radius: f64,
+    /// Search half-length on later iterations, pixels.
+    pub refine_radius: f64,
+    /// Standard deviation of one edge measurement, pixels (the `r` of the gate).
+    pub measurement_sigma: f64,
+    /// Control point spacing along model edges, metres.
+    pub spacing: f64,
+    /// At most this many control points on one edge.
+    pub max_per_edge: usize,
+    /// The 1D edge search.
+    pub search: SearchConfig,
+    /// Learn each control point's edge polarity and require it afterwards.
+    pub use_polarity: bool,
+    /// Which robust stages run.
+    pub robust: RobustStages,
+    /// Robust collinearity settings.
+    pub collinearity: CollinearityConfig,
+    /// Robust pose settings.
+    pub lmeds: LmedsConfig,
+    /// Visibility settings (the image size is taken from each frame).
+    pub visibility: VisibilityConfig,
+    /// Time between frames, seconds.
+    pub frame_interval: f64,
+    /// Process noise of the filter.
+    pub process_noise: ProcessNoise,
+    /// Noise of the iterated pose as a measurement of the filter.
+    pub pose_noise: PoseNoise,
+    /// Initial uncertainty of a newly added object's pose.
+    pub initial_sigma: PoseNoise,
+    /// Weight of the previous displayed pose in the display filter, `[0, 1)`.
+    pub display_smoothing: f64,
+    /// Fewest rows for a pose fit (at least 6).
+    pub min_rows: usize,
+    /// Seed of the random sampling.
+    pub seed: u64,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        Self {
+            iterations: 3,
+            gamma: 3.0,
+            min_radius: 4.0,
+            max_radius: 20.0,
+            refine_radius: 5.0,
+            measurement_sigma: 0.5,
+            spacing: 0.01,
+            max_per_edge: 32,
+            search: SearchConfig::default(),
+            use_polarity: true,
+            robust: RobustStages::BOTH,
+            collinearity: CollinearityConfig::default(),
+            lmeds: LmedsConfig::default(),
+            visibility: VisibilityConfig::default(),
+            frame_interval: 0.04,
+            process_noise: ProcessNoise::default(),
+            pose_noise: PoseNoise {
+                translation: 1e-3,
+                rotation: 0.01,
+            },
+            initial_sigma: PoseNoise {
+                translation: 2e-3,
+                rotation: 0.02,
+            },
+            display_smoothing: 0.3,
+            min_rows: 8,
+            seed: 0x5eed,
+        }
+    }
+}
+
+/// Why a cycle could not run.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum TrackError {
+    /// A frame set must hold one image per camera.
+    ImageCount {
+        /// Cameras of the tracker.
+        cameras: usize,
+        /// Images given.
+        images: usize,
+    },
+}
+
+impl std::fmt::Display for TrackError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::ImageCount { cameras, images } => write!(
+                f,
+                "frame set has {images} images but the tracker has {cameras} cameras"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for TrackError {}
+
+/// One tracked object.
+#[derive(Clone, Debug)]
+pub struct TrackedObject {
+    /// Name used in reports.
+    pub name: String,
+    /// The model, object frame.
+    pub model: ObjectModel,
+    /// Control points on the model's edges.
+    pub points: Vec<ControlPoint>,
+    filter: PoseFilter,
+    pose: Isometry3<f64>,
+    display: Isometry3<f64>,
+    /// Learned polarity per camera and control point (0: unknown).
+    polarity: Vec<Vec<i8>>,
+}
+
+impl TrackedObject {
+    /// The latest iterated pose (object to world).
+    pub fn pose(&self) -> Isometry3<f64> {
+        self.pose
+    }
+
+    /// The displayed (lightly filtered) pose.
+    pub fn display_pose(&self) -> Isometry3<f64> {
+        self.display
+    }
+
+    /// The Kalman filter.
+    pub fn filter(&self) -> &PoseFilter {
+        &self.filter
+    }
+}
+
+/// One measured control point of one iteration.
+#[derive(Clone, Copy, Debug)]
+struct Measurement {
+    camera: usize,
+    point: usize,
+    edge: usize,
+    location: Point2<f64>,
+    contrast: f64,
+    row: Row,
+}
+
+/// The multi-camera, multi-object tracker.
+#[derive(Clone, Debug)]
+pub struct Tracker {
+    cameras: Vec<Camera>,
+    objects: Vec<TrackedObject>,
+    config: TrackerConfig,
+    rng: SmallRng,
+    frame: usize,
+}
+
+/// Where a control point projects, and how it moves with the pose.
+#[derive(Clone, Copy, Debug)]
+pub struct ProjectedPoint {
+    /// Image position, pixels.
+    pub point: Point2<f64>,
+    /// Unit normal of the projected edge.
+    pub normal: Vector2<f64>,
+    /// `∂(u, v)/∂δs`.
+    pub jacobian: SMatrix<f64, 2, 6>,
+}
+
+/// Project control point `cp` of `model` at `pose` into `camera`, with the
+/// normal of its projected edge. `None` behind the camera or for an edge
+/// seen end-on.
+pub fn project_control_point(
+    camera: &Camera,
+    model: &ObjectModel,
+    pose: &Isometry3<f64>,
+    cp: &ControlPoint,
+) -> Option<ProjectedPoint> {
+    let (point, jacobian) = camera.project_object_point_jacobian(pose, &cp.position)?;
+    // The first three columns are ∂(u, v)/∂X_world: they carry the edge tangent.
+    let dir = pose.rotation * model.edge_vector(cp.edge);
+    let tangent = jacobian.fixed_view::<2, 3>(0, 0) * dir;
+    let len = tangent.norm();
+    if len < 1e-9 {
+        return None;
+    }
+    Some(ProjectedPoint {
+        point,
+        normal: Vector2::new(-tangent.y, tangent.x) / len,
+        jacobian,
+    })
+}
+
+impl Tracker {
+    /// A tracker for calibrated `cameras` (their order is the order of the
+    /// images in every frame set).
+    pub fn new(cameras: Vec<Camera>, config: TrackerConfig) -> Self {
+        let rng = SmallRng::seed_from_u64(config.seed);
+        Self {
+            cameras,
+            objects: Vec::new(),
+            config,
+            rng,
+            frame: 0,
+        }
+    }
+
+    /// Start tracking `model` at `pose` (object to world); returns its index.
+    pub fn add_object(
+        &mut self,
+        name: impl Into<String>,
+        model: ObjectModel,
+        pose: Isometry3<f64>,
+    ) -> usize {
+        let points = model.control_points(
+            &Spacing::Model(self.config.spacing),
+            &Placement {
+                min_per_edge: 1,
+                max_per_edge: self.config.max_per_edge,
+            },
+        );
+        let filter = PoseFilter::new(
+            &pose,
+            self.config.initial_sigma,
+            PoseNoise {
+                translation: 0.05,
+                rotation: 0.5,
+            },
+            self.config.process_noise,
+        );
+        let polarity = vec![vec![0i8; points.len()]; self.cameras.len()];
+        self.objects.push(TrackedObject {
+            name: name.into(),
+            model,
+            points,
+            filter,
+            pose,
+            display: pose,
+            polarity,
+        });
+        self.objects.len() - 1
+    }
+
+    /// Re-initialise object `index` at `pose` (e.g. after the operator picked
+    /// points); velocities are kept, learned polarities forgotten.
+    pub fn reset_object(&mut self, index: usize, pose: Isometry3<f64>) {
+        if let Some(o) = self.objects.get_mut(index) {
+            o.filter.set_pose(&pose);
+            o.pose = pose;
+            o.display = pose;
+            for p in &mut o.polarity {
+                p.fill(0);
+            }
+        }
+    }
+
+    /// The tracked objects.
+    pub fn objects(&self) -> &[TrackedObject] {
+        &self.objects
+    }
+
+    /// The cameras.
+    pub fn cameras(&self) -> &[Camera] {
+        &self.cameras
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrackerConfig {
+        &self.config
+    }
+
+    /// Change the configuration (control points are kept).
+    pub fn config_mut(&mut self) -> &mut TrackerConfig {
+        &mut self.config
+    }
+
+    /// One cycle on a frame set (one image per camera, in camera order).
+    pub fn track(&mut self, images: &[GrayView<'_>]) -> Result<FrameReport, TrackError> {
+        if images.len() != self.cameras.len() {
+            return Err(TrackError::ImageCount {
+                cameras: self.cameras.len(),
+                images: images.len(),
+            });
+        }
+        let start = Instant::now();
+        let mut times = StageTimes::default();
+
+        let t = Instant::now();
+        for o in &mut self.objects {
+            o.filter.predict(self.config.frame_interval);
+        }
+        times.predict_us = micros(t);
+
+        // Visibility at the predicted poses; every object occludes the others.
+        let t = Instant::now();
+        let predicted: Vec<Isometry3<f64>> = self.objects.iter().map(|o| o.filter.pose()).collect();
+        let scene: Vec<(&ObjectModel, Isometry3<f64>)> = self
+            .objects
+            .iter()
+            .zip(&predicted)
+            .map(|(o, p)| (&o.model, *p))
+            .collect();
+        let occluders = Occluders::new(&scene);
+        let visible: Vec<Vec<Vec<usize>>> = self
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(oi, o)| {
+                self.cameras
+                    .iter()
+                    .zip(images)
+                    .map(|(cam, img)| {
+                        let mut vis = self.config.visibility;
+                        vis.image_size = Some((img.width as u32, img.height as u32));
+                        view(
+                            cam,
+                            &o.model,
+                            &predicted[oi],
+                            oi,
+                            &occluders,
+                            &o.points,
+                            &vis,
+                        )
+                        .visible_indices()
+                    })
+                    .collect()
+            })
+            .collect();
+        times.visibility_us = micros(t);
+
+        let mut reports = Vec::with_capacity(self.objects.len());
+        for (oi, vis) in visible.iter().enumerate() {
+            let mut pose = predicted[oi];
+            let mut iterations = Vec::with_capacity(self.config.iterations);
+            let mut tracked = false;
+            let mut last: Vec<Measurement> = Vec::new();
+            let mut last_inliers: Vec<bool> = Vec::new();
+            for it in 0..self.config.iterations {
+                let (new_pose, report, meas, inliers) =
+                    self.iterate(oi, &pose, vis, images, it == 0, &mut times);
+                iterations.push(report);
+                match new_pose {
+                    Some(p) => {
+                        pose = p;
+                        tracked = true;
+                        last = meas;
+                        last_inliers = inliers;
+                    }
+                    None => {
+                        tracked = false;
+                        break;
+                    }
+                }
+            }
+            let t = Instant::now();
+            let config = &self.config;
+            let o = &mut self.objects[oi];
+            let mut cameras = vec![CameraCounts::default(); self.cameras.len()];
+            for (c, v) in vis.iter().enumerate() {
+                cameras[c].visible = v.len();
+            }
+            for (m, &inl) in last.iter().zip(&last_inliers) {
+                cameras[m.camera].found += 1;
+                if inl {
+                    cameras[m.camera].inliers += 1;
+                    if config.use_polarity {
+                        o.polarity[m.camera][m.point] = if m.contrast > 0.0 { 1 } else { -1 };
+                    }
+                }
+            }
+            if tracked {
+                o.filter.update_pose(&pose, &config.pose_noise);
+                o.pose = pose;
+                let w = 1.0 - config.display_smoothing.clamp(0.0, 0.999);
+                let rot = o.display.rotation.slerp(&pose.rotation, w);
+                let tr = o
+                    .display
+                    .translation
+                    .vector
+                    .lerp(&pose.translation.vector, w);
+                o.display = Isometry3::from_parts(tr.into(), rot);
+            } else {
+                o.pose = o.filter.pose();
+            }
+            times.update_us += micros(t);
+            reports.push(ObjectReport {
+                name: o.name.clone(),
+                tracked,
+                pose: pose_array(&o.pose),
+                display_pose: pose_array(&o.display),
+                iterations,
+                cameras,
+            });
+        }
+        times.total_us = micros(start);
+        let frame = self.frame;
+        self.frame += 1;
+        Ok(FrameReport {
+            frame,
+            objects: reports,
+            times,
+        })
+    }
+
+    /// Run `iterations` pose updates of object `index` on a still frame set,
+    /// starting from `start`, without touching the filter. Returns the pose
+    /// after each iteration (the convergence experiment of Figure 5.6).
+    pub fn refine(
+        &mut self,
+        index: usize,
+        start: &Isometry3<f64>,
+        images: &[GrayView<'_>],
+        iterations: usize,
+    ) -> Result<Vec<(Isometry3<f64>, IterationReport)>, TrackError> {
+        if images.len() != self.cameras.len() {
+            return Err(TrackError::ImageCount {
+                cameras: self.cameras.len(),
+                images: images.len(),
+            });
+        }
+        let mut out = Vec::with_capacity(iterations);
+        if index >= self.objects.len() {
+            return Ok(out);
+        }
+        let mut pose = *start;
+        let mut times = StageTimes::default();
+        for it in 0..iterations {
+            // Visibility follows the estimate: the start may be far off.
+            let o = &self.objects[index];
+            let occluders = Occluders::new(&[(&o.model, pose)]);
+            let vis: Vec<Vec<usize>> = self
+                .cameras
+                .iter()
+                .zip(images)
+                .map(|(cam, img)| {
+                    let mut v = self.config.visibility;
+                    v.image_size = Some((img.width as u32, img.height as u32));
+                    view(cam, &o.model, &pose, 0, &occluders, &o.points, &v).visible_indices()
+                })
+                .collect();
+            let (p, report, _, _) = self.iterate(index, &pose, &vis, images, it == 0, &mut times);
+            if let Some(p) = p {
+                pose = p;
+            }
+            out.push((pose, report));
+        }
+        Ok(out)
+    }
+
+    /// One pose-update iteration of object `oi` from `pose`.
+    #[allow(clippy::type_complexity)]
+    fn iterate(
+        &mut self,
+        oi: usize,
+        pose: &Isometry3<f64>,
+        visible: &[Vec<usize>],
+        images: &[GrayView<'_>],
+        gated: bool,
+        times: &mut StageTimes,
+    ) -> (
+        Option<Isometry3<f64>>,
+        IterationReport,
+        Vec<Measurement>,
+        Vec<bool>,
+    ) {
+        let config = &self.config;
+        let o = &self.objects[oi];
+        let mut report = IterationReport::default();
+        let r = config.measurement_sigma.powi(2);
+
+        // Search.
+        let t = Instant::now();
+        let mut meas: Vec<Measurement> = Vec::new();
+        for (c, (cam, img)) in self.cameras.iter().zip(images).enumerate() {
+            for &pi in &visible[c] {
+                report.control_points += 1;
+                let cp = &o.points[pi];
+                let Some(pp) = project_control_point(cam, &o.model, pose, cp) else {
+                    continue;
+                };
+                let a_vec = pp.jacobian.transpose() * pp.normal;
+                let a: [f64; 6] = a_vec.into();
+                let radius = if gated {
+                    let s = o.filter.innovation_variance(&a, r);
+                    (config.gamma * s.sqrt()).clamp(config.min_radius, config.max_radius)
+                } else {
+                    config.refine_radius
+                };
+                let probe = EdgeProbe {
+                    point: pp.point,
+                    normal: pp.normal,
+                    radius,
+                    polarity: if config.use_polarity {
+                        o.polarity[c][pi]
+                    } else {
+                        0
+                    },
+                };
+                if let Some(hit) = search(img, &probe, &config.search) {
+                    meas.push(Measurement {
+                        camera: c,
+                        point: pi,
+                        edge: cp.edge,
+                        location: hit.location,
+                        contrast: hit.contrast,
+                        row: Row { a, m: hit.distance },
+                    });
+                }
+            }
+        }
+        report.found = meas.len();
+        times.search_us += micros(t);
+
+        // Robust collinearity, per camera and model edge.
+        let t = Instant::now();
+        let mut keep = vec![true; meas.len()];
+        if config.robust.lines {
+            let mut order: Vec<usize> = (0..meas.len()).collect();
+            order.sort_by_key(|&i| (meas[i].camera, meas[i].edge));
+            let mut start = 0;
+            let mut locs = Vec::new();
+            while start < order.len() {
+                let key = (meas[order[start]].camera, meas[order[start]].edge);
+                let mut end = start;
+                while end < order.len() && (meas[order[end]].camera, meas[order[end]].edge) == key {
+                    end += 1;
+                }
+                locs.clear();
+                locs.extend(order[start..end].iter().map(|&i| meas[i].location));
+                let fit = robust_line(&locs, &config.collinearity, &mut self.rng);
+                for (k, &i) in order[start..end].iter().enumerate() {
+                    keep[i] = fit.inliers[k];
+                }
+                start = end;
+            }
+        }
+        report.line_inliers = keep.iter().filter(|&&k| k).count();
+        times.lines_us += micros(t);
+
+        // Robust pose and least squares.
+        let t = Instant::now();
+        let candidates: Vec<usize> = (0..meas.len()).filter(|&i| keep[i]).collect();
+        let rows: Vec<Row> = candidates.iter().map(|&i| meas[i].row).collect();
+        let mut use_row = vec![true; rows.len()];
+        if config.robust.pose
+            && let Some(fit) = lmeds(&rows, &config.lmeds, &mut self.rng)
+        {
+            use_row = fit.inliers;
+            report.sigma_px = fit.sigma;
+        }
+        let mut inliers = vec![false; meas.len()];
+        for (k, &i) in candidates.iter().enumerate() {
+            inliers[i] = use_row[k];
+        }
+        let used: Vec<&Row> = rows
+            .iter()
+            .zip(&use_row)
+            .filter(|(_, u)| **u)
+            .map(|(r, _)| r)
+            .collect();
+        report.pose_inliers = used.len();
+        report.rms_before_px = rms(used.iter().map(|r| r.m));
+        let ds = if used.len() >= config.min_rows.max(6) {
+            least_squares(used.iter().copied())
+        } else {
+            None
+        };
+        times.pose_us += micros(t);
+        let Some(ds) = ds.filter(|d| d.iter().all(|v| v.is_finite())) else {
+            return (None, report, meas, inliers);
+        };
+        report.rms_after_px = rms(used.iter().map(|r| r.residual(&ds)));
+        report.correction_m = ds.fixed_rows::<3>(0).norm();
+        report.correction_rad = ds.fixed_rows::<3>(3).norm();
+        let new_pose = apply_pose_increment(pose, &Vector6::from(ds));
+        (Some(new_pose), report, meas, inliers)
+    }
+}
+
+fn micros(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e6
+}
+
+fn rms(values: impl Iterator<Item = f64>) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for v in values {
+        s += v * v;
+        n += 1;
+    }
+    if n == 0 { 0.0 } else { (s / n as f64).sqrt() }
+}
