@@ -16,10 +16,10 @@ use crossbeam_channel::Sender;
 use crate::clock::Clock;
 use crate::error::SendError;
 use crate::machine::StateMachine;
-use crate::mailbox::{Address, Counters, Envelope, Msg, Shared, Source, Status, StopMode};
+use crate::mailbox::{Address, Answer, Counters, Envelope, Msg, Shared, Source, Status, StopMode};
 use crate::metrics::{MetricsCell, ProcessMetrics, record};
 use crate::realtime::RealTime;
-use crate::supervise::{Notice, deliver};
+use crate::supervise::{FaultReason, Notice, deliver};
 use crate::timer::{Timer, TimerStats, Timers};
 use crate::trace::{RecordContext, Tracer};
 
@@ -260,7 +260,7 @@ where
         event: Option<M::Event>,
         payload: &M::Payload,
         source: Source,
-        reply: Option<Sender<Result<crate::machine::Reply, SendError>>>,
+        reply: Option<Sender<Answer>>,
         now: Duration,
     ) {
         let keep = self.tracer.is_some();
@@ -287,15 +287,11 @@ where
         {
             let mut metrics = self.shared.metrics.lock();
             record(&mut metrics.dispatch_latency, delivery.latency);
-            if delivery.recovered.is_some() || delivery.fault.is_some() {
-                metrics.panics += u64::from(
-                    delivery.recovered.is_some()
-                        || matches!(
-                            delivery.fault.as_ref().map(|f| &f.reason),
-                            Some(crate::supervise::FaultReason::Panic(_))
-                        ),
-                );
-            }
+            let panicked = matches!(
+                delivery.fault.as_ref().map(|f| &f.reason),
+                Some(FaultReason::Panic(_))
+            );
+            metrics.panics += u64::from(delivery.recovered.is_some() || panicked);
         }
         if let Some(reply) = reply {
             // The sender may have timed out and gone: nothing to do then.

@@ -16,7 +16,11 @@ fn threads_round_trips_answer_reply_ok_and_reply_error() {
     let mut threads = Threads::new();
     let a = threads.spawn(demo("a")).expect("spawn");
     for i in 0..200u64 {
-        let expected = if i.is_multiple_of(2) { Reply::Ok } else { Reply::Error };
+        let expected = if i.is_multiple_of(2) {
+            Reply::Ok
+        } else {
+            Reply::Error
+        };
         assert_eq!(a.send(DemoEvent::Check, i, T), Ok(expected));
     }
     assert_eq!(a.send(DemoEvent::Get, 0, T), Ok(Reply::Ok));
@@ -87,7 +91,11 @@ fn sim_round_trips_without_blocking() {
     for i in 0..50u64 {
         assert_eq!(
             sim.send(&a, DemoEvent::Check, i, T),
-            Ok(if i.is_multiple_of(2) { Reply::Ok } else { Reply::Error })
+            Ok(if i.is_multiple_of(2) {
+                Reply::Ok
+            } else {
+                Reply::Error
+            })
         );
         assert_eq!(sim.send(&b, DemoEvent::Get, i, T), Ok(Reply::Ok));
     }
