@@ -5,6 +5,7 @@
 
 pub mod camera;
 pub mod model;
+pub mod render;
 pub mod so3;
 pub mod visibility;
 pub mod visp;
