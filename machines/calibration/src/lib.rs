@@ -1,1 +1,38 @@
-//! (being built)
+//! Camera calibration by the slave arm (thesis chapter 4).
+//!
+//! The robot places the tip of a cone tool at many points of the workcell;
+//! the forward kinematics give the points' world positions (with a
+//! spatially correlated error), the cameras see the tip. From these we
+//! calibrate every camera:
+//!
+//! - [`linear`]: per-camera DLT with normalisation ([`normalise`]) and RQ
+//!   decomposition ([`rq`]), Figure 4.3, the seed;
+//! - [`lm`]: the Levenberg-Marquardt engine of Figure 4.4;
+//! - [`world_model`] and [`robot`]: the three world-point error models
+//!   (fixed, uncorrelated, correlated with a coherence length) and the
+//!   per-point covariance from the arm's kinematic tolerances;
+//! - [`bundle`]: the bundle adjustment over all cameras and points with the
+//!   robot measurements as priors, equation (4.1), and its covariance;
+//! - [`tip`]: locating the cone tool's tip in an image and gating it.
+//!
+//! Conventions: world units metres, image units pixels; camera parameters
+//! `[fx fy u0 v0 ax ay az tx ty tz]` with positive focal lengths and the
+//! angle-axis rotating world into camera ([`pinhole`], `vision::camera`).
+
+pub mod bundle;
+pub mod error;
+pub mod linear;
+pub mod lm;
+pub mod normalise;
+pub mod pinhole;
+pub mod robot;
+pub mod rq;
+pub mod tip;
+pub mod world_model;
+
+pub use bundle::{BundleInput, BundleResult, Observation, bundle_adjust};
+pub use error::CalibrationError;
+pub use linear::{LinearCalibration, calibrate_linear};
+pub use lm::{LmConfig, LmReport, Termination};
+pub use pinhole::CameraVector;
+pub use world_model::WorldPointModel;

@@ -1,0 +1,2 @@
+//! Bundle adjustment benchmark (being built).
+fn main() {}
