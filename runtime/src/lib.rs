@@ -107,6 +107,6 @@ pub use {
     sim::Sim,
     supervise::{Fault, FaultReason, Notice},
     threads::Threads,
-    timer::{Repeat, Timer, TimerStats},
+    timer::{Repeat, Timer, TimerId, TimerStats},
     trace::{TraceReadError, TraceRecord, Tracer, read_jsonl},
 };

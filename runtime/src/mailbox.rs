@@ -33,6 +33,7 @@ use crate::clock::Clock;
 use crate::error::SendError;
 use crate::machine::Reply;
 use crate::metrics::{MetricsCell, ProcessMetrics};
+use crate::timer::{Timer, TimerId};
 
 /// The answer carried back to a sender.
 pub(crate) type Answer = Result<Reply, SendError>;
@@ -68,6 +69,9 @@ pub(crate) struct Envelope<E, P> {
 
 pub(crate) enum Msg<E, P> {
     Event(Envelope<E, P>),
+    /// Arm a timer at run time, counted from when it was asked for.
+    Arm(TimerId, Timer<E, P>, Duration),
+    Cancel(TimerId),
     /// Wakes a process blocked on an empty mailbox (shutdown).
     Wake,
 }
@@ -141,6 +145,7 @@ pub(crate) struct Shared<E, P> {
     pub dispatched: AtomicU64,
     pub refused: AtomicU64,
     rejected: AtomicU64,
+    next_timer: AtomicU64,
     pub clock: Arc<dyn Clock>,
     pub metrics: MetricsCell,
     /// How to end when asked to stop (a `StopMode` as u8).
@@ -168,6 +173,7 @@ impl<E, P> Shared<E, P> {
             dispatched: AtomicU64::new(0),
             refused: AtomicU64::new(0),
             rejected: AtomicU64::new(0),
+            next_timer: AtomicU64::new(0),
             clock,
             metrics,
             stop_mode: AtomicU8::new(0),
@@ -233,12 +239,24 @@ impl<E, P> Shared<E, P> {
         }
     }
 
+    /// Timer ids from `first` on are free (the process's own timers take `0..first`).
+    pub fn reserve_timer_ids(&self, first: u64) {
+        self.next_timer.store(first, Ordering::SeqCst);
+    }
+
     fn enqueue(&self, envelope: Envelope<E, P>) -> Result<(), SendError> {
+        self.enqueue_msg(Msg::Event(envelope))
+    }
+
+    fn enqueue_msg(&self, msg: Msg<E, P>) -> Result<(), SendError> {
+        let is_event = matches!(msg, Msg::Event(_));
         self.inflight.fetch_add(1, Ordering::SeqCst);
         let result = match self.status() {
-            Status::Running => match self.tx.try_send(Msg::Event(envelope)) {
+            Status::Running => match self.tx.try_send(msg) {
                 Ok(()) => {
-                    self.accepted.fetch_add(1, Ordering::SeqCst);
+                    if is_event {
+                        self.accepted.fetch_add(1, Ordering::SeqCst);
+                    }
                     Ok(())
                 }
                 Err(TrySendError::Full(_)) => Err(SendError::Full {
@@ -251,7 +269,7 @@ impl<E, P> Shared<E, P> {
             status => Err(self.error_for(status)),
         };
         self.inflight.fetch_sub(1, Ordering::SeqCst);
-        if result.is_err() {
+        if result.is_err() && is_event {
             self.rejected.fetch_add(1, Ordering::SeqCst);
         }
         result
@@ -350,6 +368,21 @@ impl<E, P> Address<E, P> {
             });
         }
         self.request(event, payload)?.wait(timeout)
+    }
+
+    /// Arm `timer` on the running process, its first tick counted from now
+    /// (a watchdog, a timeout). Goes through the mailbox, so a full mailbox
+    /// refuses it like an event.
+    pub fn arm(&self, timer: Timer<E, P>) -> Result<TimerId, SendError> {
+        let id = TimerId(self.shared.next_timer.fetch_add(1, Ordering::SeqCst));
+        let at = self.shared.clock.now();
+        self.shared.enqueue_msg(Msg::Arm(id, timer, at))?;
+        Ok(id)
+    }
+
+    /// Disarm a timer armed with [`Address::arm`] (no effect once it has fired).
+    pub fn cancel(&self, id: TimerId) -> Result<(), SendError> {
+        self.shared.enqueue_msg(Msg::Cancel(id))
     }
 
     /// Where the process is in its life.

@@ -29,8 +29,10 @@ pub struct ProcessMetrics {
     pub dispatch_latency: Histogram<u64>,
     /// How late timer ticks were dispatched, ns (timer jitter).
     pub timer_lateness: Histogram<u64>,
-    /// One entry per timer, in the order they were added.
+    /// One entry per timer given to the process, in the order given.
     pub timers: Vec<TimerStats>,
+    /// All timers armed at run time ([`crate::Address::arm`]) together.
+    pub armed_timers: TimerStats,
     /// Actions that panicked.
     pub panics: u64,
 }
@@ -43,13 +45,17 @@ impl ProcessMetrics {
             dispatch_latency: histogram(MAX_NANOS),
             timer_lateness: histogram(MAX_NANOS),
             timers,
+            armed_timers: TimerStats {
+                event: "(armed at run time)".to_string(),
+                ..TimerStats::default()
+            },
             panics: 0,
         }
     }
 
     /// Deadline misses over all timers.
     pub fn deadline_misses(&self) -> u64 {
-        self.timers.iter().map(|t| t.misses).sum()
+        self.timers.iter().map(|t| t.misses).sum::<u64>() + self.armed_timers.misses
     }
 }
 

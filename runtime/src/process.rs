@@ -133,6 +133,7 @@ where
             metrics,
             simulated,
         ));
+        shared.reserve_timer_ids(process.timers.len() as u64);
         let core = Core {
             machine: process.machine,
             start_payload: Some(process.start_payload),
@@ -185,7 +186,11 @@ where
         {
             let mut metrics = self.shared.metrics.lock();
             record(&mut metrics.timer_lateness, fire.lateness);
-            if let Some(stats) = metrics.timers.get_mut(fire.index) {
+            let stats = match fire.stats {
+                Some(i) => metrics.timers.get_mut(i),
+                None => Some(&mut metrics.armed_timers),
+            };
+            if let Some(stats) = stats {
                 stats.fired += 1;
                 stats.misses += u64::from(fire.missed);
                 stats.skipped += fire.skipped;
@@ -214,8 +219,19 @@ where
 
     /// Dispatch a message taken from the mailbox.
     pub fn handle(&mut self, msg: Msg<M::Event, M::Payload>) {
-        let Msg::Event(envelope) = msg else {
-            return;
+        let envelope = match msg {
+            Msg::Event(envelope) => envelope,
+            Msg::Arm(id, timer, at) => {
+                if self.is_running() {
+                    self.timers.add(id, timer, at);
+                }
+                return;
+            }
+            Msg::Cancel(id) => {
+                self.timers.cancel(id);
+                return;
+            }
+            Msg::Wake => return,
         };
         if self.status() == Status::Faulted {
             let error = SendError::Faulted {

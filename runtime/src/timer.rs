@@ -77,6 +77,10 @@ impl<E, P> Timer<E, P> {
     }
 }
 
+/// Names a timer armed on a running process ([`crate::Address::arm`]), to cancel it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct TimerId(pub(crate) u64);
+
 /// What one timer has done so far.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct TimerStats {
@@ -92,7 +96,9 @@ pub struct TimerStats {
 
 /// A tick that is due.
 pub(crate) struct Fire<E, P> {
-    pub index: usize,
+    /// The index of the timer's stats: timers given to the process have
+    /// their own, timers armed at run time share one entry (`None`).
+    pub stats: Option<usize>,
     pub event: E,
     pub payload: P,
     /// How late the tick is (now minus when it was due).
@@ -105,9 +111,18 @@ pub(crate) struct Fire<E, P> {
 }
 
 struct Armed<E, P> {
+    id: TimerId,
+    stats: Option<usize>,
     timer: Timer<E, P>,
-    /// When the next tick is due; `None` once a one-shot has fired.
+    /// When the next tick is due; `None` until armed.
     due: Option<Duration>,
+}
+
+fn first_due(repeat: Repeat, base: Duration) -> Duration {
+    match repeat {
+        Repeat::Every(period) => base + period,
+        Repeat::Once(after) => base + after,
+    }
 }
 
 /// The armed timers of one process.
@@ -120,7 +135,13 @@ impl<E: Copy, P: Clone> Timers<E, P> {
         Timers {
             armed: timers
                 .into_iter()
-                .map(|timer| Armed { timer, due: None })
+                .enumerate()
+                .map(|(i, timer)| Armed {
+                    id: TimerId(i as u64),
+                    stats: Some(i),
+                    timer,
+                    due: None,
+                })
                 .collect(),
         }
     }
@@ -128,11 +149,26 @@ impl<E: Copy, P: Clone> Timers<E, P> {
     /// Arm every timer relative to `now` (the process start).
     pub fn arm(&mut self, now: Duration) {
         for armed in &mut self.armed {
-            armed.due = Some(match armed.timer.repeat {
-                Repeat::Every(period) => now + period,
-                Repeat::Once(after) => now + after,
-            });
+            armed.due = Some(first_due(armed.timer.repeat, now));
         }
+    }
+
+    /// Arm a timer at run time, its first tick counted from `base`.
+    pub fn add(&mut self, id: TimerId, timer: Timer<E, P>, base: Duration) {
+        let due = Some(first_due(timer.repeat, base));
+        self.armed.push(Armed {
+            id,
+            stats: None,
+            timer,
+            due,
+        });
+    }
+
+    /// Disarm timer `id`; false when it is not armed (fired or unknown).
+    pub fn cancel(&mut self, id: TimerId) -> bool {
+        let before = self.armed.len();
+        self.armed.retain(|a| a.id != id);
+        self.armed.len() != before
     }
 
     /// When the earliest tick is due.
@@ -168,15 +204,19 @@ impl<E: Copy, P: Clone> Timers<E, P> {
             }
         };
         let missed = skipped > 0 || deadline.is_some_and(|d| lateness > d);
-        Some(Fire {
-            index,
+        let fire = Fire {
+            stats: armed.stats,
             event: armed.timer.event,
             payload: armed.timer.payload.clone(),
             lateness,
             miss_event: if missed { armed.timer.on_miss } else { None },
             missed,
             skipped,
-        })
+        };
+        if armed.due.is_none() {
+            self.armed.remove(index);
+        }
+        Some(fire)
     }
 }
 
@@ -225,6 +265,23 @@ mod tests {
         let fire = timers.take_due(20 * MS).expect("due");
         assert_eq!(fire.event, 'A');
         assert!(timers.take_due(29 * MS).is_none());
+    }
+
+    #[test]
+    fn timers_armed_at_run_time_fire_and_cancel() {
+        let mut timers = Timers::new(vec![Timer::every(10 * MS, 'A', ())]);
+        timers.arm(Duration::ZERO);
+        timers.add(TimerId(7), Timer::once(5 * MS, 'W', ()), 3 * MS);
+        timers.add(TimerId(8), Timer::every(4 * MS, 'P', ()), 3 * MS);
+        let fire = timers.take_due(7 * MS).expect("due");
+        assert_eq!((fire.event, fire.stats), ('P', None));
+        let fire = timers.take_due(8 * MS).expect("due");
+        assert_eq!(fire.event, 'W');
+        assert!(!timers.cancel(TimerId(7)), "a fired one-shot is gone");
+        assert!(timers.cancel(TimerId(8)));
+        let fire = timers.take_due(10 * MS).expect("due");
+        assert_eq!((fire.event, fire.stats), ('A', Some(0)));
+        assert_eq!(timers.next_due(), Some(20 * MS));
     }
 
     #[test]

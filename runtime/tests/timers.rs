@@ -102,3 +102,29 @@ fn system_clock_timer_ticks_and_misses_become_events() {
     assert!(probe.misses() >= 1);
     threads.shutdown(StopMode::Drain);
 }
+
+#[test]
+fn timers_armed_at_run_time_fire_from_when_they_were_armed() {
+    let probe = Probe::default();
+    let mut sim = Sim::new();
+    let a = sim.add(Process::<Demo>::new("a", Demo::new(probe.clone()), 0));
+    sim.run_until(Duration::from_millis(100));
+    let watchdog = a
+        .arm(Timer::once(Duration::from_millis(50), DemoEvent::Tick, 0))
+        .expect("room");
+    let cancelled = a
+        .arm(Timer::once(Duration::from_millis(60), DemoEvent::Tick, 0))
+        .expect("room");
+    assert_ne!(watchdog, cancelled);
+    a.arm(Timer::every(Duration::from_millis(10), DemoEvent::Tick, 0))
+        .expect("room");
+    sim.run_until(Duration::from_millis(149));
+    assert_eq!(probe.ticks(), 4, "the periodic timer at 110..140 ms");
+    a.cancel(cancelled).expect("room");
+    sim.run_until(Duration::from_millis(200));
+    // Periodic 150..200 (6) and the watchdog at 150; the cancelled one never.
+    assert_eq!(probe.ticks(), 4 + 6 + 1);
+    assert_eq!(a.metrics().armed_timers.fired, 11);
+    // Control messages are not events: the counts stay about events.
+    assert_eq!(a.counters().accepted, 0);
+}
