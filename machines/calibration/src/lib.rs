@@ -21,12 +21,15 @@
 
 pub mod bundle;
 pub mod error;
+pub mod experiment;
 pub mod linear;
 pub mod lm;
 pub mod normalise;
 pub mod pinhole;
+pub mod pipeline;
 pub mod robot;
 pub mod rq;
+pub mod sim;
 pub mod tip;
 pub mod world_model;
 

@@ -15,35 +15,10 @@
 //! `A + zeta (P - A)`, `zeta = 0.20, 0.23, ..., 0.80` (21 of them).
 
 use nalgebra::{Isometry3, Point3};
-use serde::{Deserialize, Serialize};
 
-/// The calibration tool: a cone with its apex at the tool-frame origin and
-/// its axis along the tool frame's +z, continued by a cylindrical shaft.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ConeTool {
-    /// Apex to base along the axis, metres.
-    pub cone_length: f64,
-    /// Base radius, metres.
-    pub radius: f64,
-    /// Cylinder beyond the base, metres.
-    pub shaft_length: f64,
-}
-
-impl Default for ConeTool {
-    fn default() -> Self {
-        ConeTool {
-            cone_length: 0.05,
-            radius: 0.015,
-            shaft_length: 0.04,
-        }
-    }
-}
-
-impl ConeTool {
-    pub fn half_angle(&self) -> f64 {
-        (self.radius / self.cone_length).atan()
-    }
-}
+/// The calibration tool (apex at the tool-frame origin, axis along +z,
+/// radius `radius` at `cone_length`): the renderer's own description.
+pub use vision::render::ConeTool;
 
 /// Control-point positions along the profile, `zeta = 0.20 + 0.03 k`.
 pub fn control_zetas() -> impl Iterator<Item = f64> {

@@ -1,0 +1,251 @@
+//! The thesis's experiment (section 4.6) reproduced in simulation, as data:
+//! a Table 4.1 of intrinsics with standard deviations per world-point model,
+//! the focal length against the number of scene points (Figure 4.11) and the
+//! world-point movement vectors (Figure 4.14).
+
+use crate::bundle::Observation;
+use crate::error::CalibrationError;
+use crate::lm::LmConfig;
+use crate::pipeline::{CalibrationData, calibrate};
+use crate::sim::SimScene;
+use crate::world_model::WorldPointModel;
+use serde::Serialize;
+
+/// The three models in the thesis's order.
+pub fn thesis_models() -> [WorldPointModel; 3] {
+    [
+        WorldPointModel::Fixed,
+        WorldPointModel::Uncorrelated,
+        WorldPointModel::correlated(),
+    ]
+}
+
+/// One row of Table 4.1: a camera's intrinsics and their standard deviations.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct IntrinsicsRow {
+    pub model: String,
+    pub camera: usize,
+    /// `[fx, fy, u0, v0]`.
+    pub value: [f64; 4],
+    pub sigma: [f64; 4],
+    pub truth: [f64; 4],
+}
+
+impl IntrinsicsRow {
+    /// Error in units of the reported standard deviation, per parameter.
+    pub fn normalised_error(&self) -> [f64; 4] {
+        std::array::from_fn(|k| (self.value[k] - self.truth[k]) / self.sigma[k].max(1e-12))
+    }
+}
+
+/// Focal length of one camera against the number of points, one model.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FocalCurve {
+    pub model: String,
+    pub camera: usize,
+    /// `(points, fx, sigma_fx)`.
+    pub samples: Vec<(usize, f64, f64)>,
+}
+
+/// A world point's movement in the adjustment, beside its true error.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MovementVector {
+    pub measured: [f64; 3],
+    /// `X^ - X`: how far the bundle adjustment moved the point.
+    pub recovered: [f64; 3],
+    /// `X_true - X`: the robot's actual error there.
+    pub truth: [f64; 3],
+}
+
+/// How close each model came, summarised.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ModelSummary {
+    pub model: String,
+    /// Mean over cameras of `|fx - fx_true| / fx_true` and the same for `fy`.
+    pub mean_relative_focal_error: f64,
+    /// Mean over cameras of the principal-point error, pixels.
+    pub mean_principal_point_error: f64,
+    /// RMS of `|X^ - X_true|` over the points, metres.
+    pub world_rms_error: f64,
+    /// The same after removing the mean offset (a common shift of points and
+    /// cameras together is not observable from the images).
+    pub world_rms_error_centred: f64,
+    /// Mean over cameras and `fx, fy, u0, v0` of `|error| / sigma`: about
+    /// 0.8 when the reported standard deviations are honest.
+    pub mean_normalised_error: f64,
+    pub rms_reprojection: f64,
+    pub iterations: usize,
+    pub termination: String,
+}
+
+/// Everything the experiment produces.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ExperimentReport {
+    pub points: usize,
+    pub table: Vec<IntrinsicsRow>,
+    pub focal_curves: Vec<FocalCurve>,
+    /// For the correlated model.
+    pub movements: Vec<MovementVector>,
+    pub summaries: Vec<ModelSummary>,
+    /// RMS of `|X - X_true|`: the robot's own error before adjustment.
+    pub measured_world_rms_error: f64,
+}
+
+/// The data of a simulated scene with its observations.
+pub fn scene_data(scene: &SimScene, observations: &[Observation]) -> CalibrationData {
+    CalibrationData {
+        camera_count: scene.cameras.len(),
+        world: scene.measured_points(),
+        world_blocks: scene.point_covariances(),
+        observations: observations.to_vec(),
+        image_sigma: scene.config.image_sigma,
+    }
+}
+
+fn arr3(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Run the three models on all points, and on the first `n` for each `n` in
+/// `counts` (Figure 4.11, camera `curve_camera`).
+pub fn run(
+    scene: &SimScene,
+    observations: &[Observation],
+    counts: &[usize],
+    curve_camera: usize,
+    config: &LmConfig,
+) -> Result<ExperimentReport, CalibrationError> {
+    let data = scene_data(scene, observations);
+    let truth: Vec<[f64; 4]> = scene
+        .cameras
+        .iter()
+        .map(|c| [c.params[0], c.params[1], c.params[2], c.params[3]])
+        .collect();
+    let n = scene.points.len();
+    let rms = |d: &mut dyn Iterator<Item = f64>| {
+        let v: Vec<f64> = d.collect();
+        (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+    };
+    let measured_world_rms_error =
+        rms(&mut scene.points.iter().map(|p| (p.measured - p.truth).norm()));
+    let mut table = Vec::new();
+    let mut summaries = Vec::new();
+    let mut movements = Vec::new();
+    for model in thesis_models() {
+        let cal = calibrate(&data, model, config)?;
+        let b = &cal.bundle;
+        let mut focal = 0.0;
+        let mut pp = 0.0;
+        for (j, t) in truth.iter().enumerate() {
+            let c = &b.cameras[j];
+            let row = IntrinsicsRow {
+                model: model.name().into(),
+                camera: j,
+                value: [c[0], c[1], c[2], c[3]],
+                sigma: std::array::from_fn(|k| b.camera_sigma(j, k)),
+                truth: *t,
+            };
+            focal += 0.5 * ((c[0] - t[0]).abs() / t[0] + (c[1] - t[1]).abs() / t[1]);
+            pp += ((c[2] - t[2]).powi(2) + (c[3] - t[3]).powi(2)).sqrt();
+            table.push(row);
+        }
+        let nc = truth.len().max(1) as f64;
+        summaries.push(ModelSummary {
+            model: model.name().into(),
+            mean_relative_focal_error: focal / nc,
+            mean_principal_point_error: pp / nc,
+            world_rms_error: rms(&mut b
+                .points
+                .iter()
+                .zip(&scene.points)
+                .map(|(x, p)| (x - p.truth).norm())),
+            world_rms_error_centred: {
+                let mean: nalgebra::Vector3<f64> = b
+                    .points
+                    .iter()
+                    .zip(&scene.points)
+                    .map(|(x, p)| x - p.truth)
+                    .sum::<nalgebra::Vector3<f64>>()
+                    / n.max(1) as f64;
+                rms(&mut b
+                    .points
+                    .iter()
+                    .zip(&scene.points)
+                    .map(|(x, p)| (x - p.truth - mean).norm()))
+            },
+            mean_normalised_error: table[table.len() - truth.len()..]
+                .iter()
+                .flat_map(|r| r.normalised_error())
+                .map(f64::abs)
+                .sum::<f64>()
+                / (4.0 * nc),
+            rms_reprojection: b.rms_reprojection,
+            iterations: b.report.iterations,
+            termination: format!("{:?}", b.report.termination),
+        });
+        if matches!(model, WorldPointModel::Correlated { .. }) {
+            movements = b
+                .points
+                .iter()
+                .zip(&scene.points)
+                .map(|(x, p)| MovementVector {
+                    measured: arr3(&p.measured),
+                    recovered: arr3(&(x - p.measured)),
+                    truth: arr3(&(p.truth - p.measured)),
+                })
+                .collect();
+        }
+    }
+    let mut focal_curves = Vec::new();
+    for model in thesis_models() {
+        let mut samples = Vec::new();
+        for &k in counts.iter().filter(|&&k| k >= 6 && k <= n) {
+            if let Ok(cal) = calibrate(&data.first_points(k), model, config) {
+                let b = &cal.bundle;
+                samples.push((
+                    k,
+                    b.cameras[curve_camera][0],
+                    b.camera_sigma(curve_camera, 0),
+                ));
+            }
+        }
+        focal_curves.push(FocalCurve {
+            model: model.name().into(),
+            camera: curve_camera,
+            samples,
+        });
+    }
+    Ok(ExperimentReport {
+        points: n,
+        table,
+        focal_curves,
+        movements,
+        summaries,
+        measured_world_rms_error,
+    })
+}
+
+impl ExperimentReport {
+    /// Table 4.1 as Markdown.
+    pub fn table_markdown(&self) -> String {
+        let mut s = String::new();
+        let mut last = String::new();
+        for row in &self.table {
+            if row.model != last {
+                s.push_str(&format!(
+                    "\n{} world points\n\n| camera | fx | dfx | fy | dfy | u0 | du0 | v0 | dv0 | true fx | true fy | true u0 | true v0 |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+                    row.model
+                ));
+                last = row.model.clone();
+            }
+            s.push_str(&format!(
+                "| {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |\n",
+                row.camera,
+                row.value[0], row.sigma[0], row.value[1], row.sigma[1],
+                row.value[2], row.sigma[2], row.value[3], row.sigma[3],
+                row.truth[0], row.truth[1], row.truth[2], row.truth[3],
+            ));
+        }
+        s
+    }
+}
