@@ -384,3 +384,33 @@ impl SimScene {
         self.points.iter().map(|p| p.covariance).collect()
     }
 }
+
+/// The renderer settings for calibration images: the thesis's black tool on
+/// a light background, 2 grey levels of noise, 4x4 supersampling.
+pub fn render_config(seed: u64) -> vision::render::RenderConfig {
+    vision::render::RenderConfig {
+        background: 200.0,
+        noise_sigma: 2.0,
+        supersample: 4,
+        seed,
+        ..vision::render::RenderConfig::default()
+    }
+}
+
+/// An image of the tool at `world_from_tool` seen by `camera`.
+pub fn render_tool(
+    renderer: &mut vision::render::Renderer,
+    camera: &SimCamera,
+    index: usize,
+    tool: &ConeTool,
+    world_from_tool: &Isometry3<f64>,
+    frame: u64,
+) -> image::GrayImage {
+    let view = vision::render::CameraView {
+        camera: pinhole::camera(&camera.params),
+        width: camera.width,
+        height: camera.height,
+    };
+    let object = vision::render::SceneObject::new(tool.mesh(), *world_from_tool);
+    renderer.render(&view, index, &[object], frame)
+}

@@ -1,0 +1,172 @@
+//! Bundle adjustment: the Jacobian against finite differences, the normal
+//! equations against the dense form, recovery of a known scene.
+
+use approx::assert_relative_eq;
+use calibration::bundle::BundleProblem;
+use calibration::lm::LeastSquaresProblem;
+use calibration::sim::{SimConfig, SimScene};
+use calibration::{
+    BundleInput, CalibrationError, LmConfig, Observation, Termination, WorldPointModel,
+    bundle_adjust,
+};
+use nalgebra::DVector;
+
+fn small_scene() -> SimScene {
+    SimScene::thesis(SimConfig {
+        points: 14,
+        cube_points: 4,
+        ..SimConfig::default()
+    })
+}
+
+fn input(scene: &SimScene, model: WorldPointModel, obs: Vec<Observation>) -> BundleInput {
+    BundleInput {
+        cameras: scene.true_cameras(),
+        world: scene.measured_points(),
+        world_blocks: scene.point_covariances(),
+        observations: obs,
+        image_sigma: 0.1,
+        model,
+    }
+}
+
+#[test]
+fn jacobian_matches_finite_differences() {
+    let scene = small_scene();
+    for model in [WorldPointModel::Fixed, WorldPointModel::correlated()] {
+        let problem =
+            BundleProblem::new(&input(&scene, model, scene.synthetic_observations(0.1, 1)))
+                .unwrap();
+        let x = problem.initial_parameters(&scene.true_cameras());
+        let j = problem.jacobian(&x).unwrap();
+        for k in 0..x.len() {
+            // Relative steps for the focal lengths and principal point.
+            let h = if k % 10 < 4 && k < 30 { 1e-3 } else { 1e-7 };
+            let mut xp = x.clone();
+            let mut xm = x.clone();
+            xp[k] += h;
+            xm[k] -= h;
+            let fd = (problem.predict(&xp).unwrap() - problem.predict(&xm).unwrap()) / (2.0 * h);
+            let an = j.column(k).into_owned();
+            assert!(
+                (&fd - &an).amax() <= 1e-5 * an.amax().max(1.0),
+                "{model:?} column {k}: fd {} vs analytic {}",
+                fd.amax(),
+                an.amax()
+            );
+        }
+    }
+}
+
+#[test]
+fn normal_equations_equal_the_dense_form() {
+    let scene = small_scene();
+    let problem = BundleProblem::new(&input(
+        &scene,
+        WorldPointModel::correlated(),
+        scene.synthetic_observations(0.1, 2),
+    ))
+    .unwrap();
+    let mut x = problem.initial_parameters(&scene.true_cameras());
+    // Move away from the measurements so the world term is non-zero.
+    for k in 30..x.len() {
+        x[k] += 1e-4 * ((k % 7) as f64 - 3.0);
+    }
+    let j = problem.jacobian(&x).unwrap();
+    let w = problem.measurement_information();
+    let e = problem.measurements() - problem.predict(&x).unwrap();
+    let ne = problem.normal_equations(&x).unwrap();
+    let h = j.transpose() * &w * &j;
+    let g = j.transpose() * &w * &e;
+    assert_relative_eq!(
+        ne.curvature,
+        h,
+        max_relative = 1e-9,
+        epsilon = 1e-6 * h.amax()
+    );
+    assert_relative_eq!(
+        ne.gradient,
+        g,
+        max_relative = 1e-9,
+        epsilon = 1e-6 * g.amax()
+    );
+    assert_relative_eq!(ne.cost, e.dot(&(&w * &e)), max_relative = 1e-9);
+    assert_relative_eq!(problem.cost(&x).unwrap(), ne.cost, max_relative = 1e-12);
+}
+
+#[test]
+fn recovers_the_cameras_from_exact_data() {
+    let scene = small_scene();
+    // Exact world points and images: every model must return the truth.
+    let mut inp = input(&scene, WorldPointModel::Fixed, Vec::new());
+    inp.world = scene.points.iter().map(|p| p.truth).collect();
+    inp.observations = scene.synthetic_observations(0.0, 3);
+    let truth = scene.true_cameras();
+    inp.cameras = truth
+        .iter()
+        .map(|c| {
+            let mut c = *c;
+            c[0] *= 1.01;
+            c[1] *= 0.99;
+            c[2] += 5.0;
+            c[6] += 0.002;
+            c[9] += 0.01;
+            c
+        })
+        .collect();
+    for model in [
+        WorldPointModel::Fixed,
+        WorldPointModel::Uncorrelated,
+        WorldPointModel::correlated(),
+    ] {
+        inp.model = model;
+        let r = bundle_adjust(&inp, &LmConfig::default()).unwrap();
+        assert_eq!(r.report.termination, Termination::Converged, "{model:?}");
+        for (c, t) in r.cameras.iter().zip(&truth) {
+            assert_relative_eq!(*c, *t, max_relative = 1e-6, epsilon = 1e-6);
+        }
+        assert!(r.rms_reprojection < 1e-6);
+        assert!(r.report.cost_history.windows(2).all(|w| w[1] <= w[0]));
+        // The covariance is symmetric positive definite.
+        let cov = &r.covariance;
+        assert!((cov - cov.transpose()).amax() <= 1e-9 * cov.amax());
+        assert!(cov.clone().cholesky().is_some());
+        assert!(r.camera_sigma(0, 0) > 0.0);
+        let expected = 30
+            + if model.adjusts_points() {
+                3 * scene.points.len()
+            } else {
+                0
+            };
+        assert_eq!(cov.nrows(), expected);
+    }
+}
+
+#[test]
+fn bad_input_gives_clear_errors() {
+    let scene = small_scene();
+    let mut obs = scene.synthetic_observations(0.1, 4);
+    obs.retain(|o| o.camera != 1);
+    let err = bundle_adjust(
+        &input(&scene, WorldPointModel::Fixed, obs.clone()),
+        &LmConfig::default(),
+    )
+    .unwrap_err();
+    assert_eq!(err, CalibrationError::NoObservations { camera: 1 });
+    obs.push(Observation {
+        camera: 0,
+        point: 99,
+        pixel: [1.0, 2.0],
+    });
+    let err = BundleProblem::new(&input(&scene, WorldPointModel::Fixed, obs)).unwrap_err();
+    assert!(matches!(
+        err,
+        CalibrationError::BadIndex {
+            what: "point",
+            id: 99,
+            ..
+        }
+    ));
+    assert!(err.to_string().contains("point 99"));
+    let _ = DVector::<f64>::zeros(1);
+}
