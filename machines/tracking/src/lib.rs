@@ -4,6 +4,7 @@
 
 pub mod collinearity;
 pub mod edge_search;
+pub mod experiments;
 pub mod init;
 pub mod kalman;
 pub mod pose_solve;

@@ -5,7 +5,9 @@
 //! equations with a Cholesky factor, falling back to an SVD pseudo-inverse when
 //! the rows do not constrain all six directions). [`lmeds`] is the robust pose
 //! stage of section 5.3.2: random minimal sets of six rows are solved exactly,
-//! the one with the least median squared residual over all rows wins, its
+//! and together with two more candidates (no change, and the plain
+//! least-squares fit) the one with the least median squared residual over
+//! all rows wins; its
 //! residuals give σ (see [`crate::robust`]), rows beyond 1.96 σ are dropped and
 //! the rest go to the least-squares fit.
 
@@ -98,6 +100,21 @@ pub fn lmeds(rows: &[Row], config: &LmedsConfig, rng: &mut impl Rng) -> Option<L
     let trials = trials_needed(6, config.contamination, config.confidence);
     let mut best: Option<(f64, Vector6<f64>)> = None;
     let mut scratch = vec![0.0; n];
+    // Two hypotheses besides the random sets: no change (the pose has
+    // converged, so any noisy minimal set would be worse) and the plain
+    // least-squares fit (no outliers at all).
+    let mut hypotheses = vec![Vector6::zeros()];
+    hypotheses.extend(least_squares(rows));
+    for ds in hypotheses {
+        for (s, r) in scratch.iter_mut().zip(rows) {
+            *s = r.residual(&ds).powi(2);
+        }
+        if let Some(med) = median_in_place(&mut scratch)
+            && best.as_ref().is_none_or(|(b, _)| med < *b)
+        {
+            best = Some((med, ds));
+        }
+    }
     let mut tried = 0;
     for _ in 0..trials * 3 {
         if tried == trials {
@@ -216,7 +233,11 @@ mod tests {
             20
         ];
         let mut rng = SmallRng::seed_from_u64(9);
-        assert!(lmeds(&rows, &LmedsConfig::default(), &mut rng).is_none());
+        // No minimal set is solvable; the least-squares hypothesis fits all rows.
+        let fit = lmeds(&rows, &LmedsConfig::default(), &mut rng).unwrap();
+        assert_eq!(fit.trials, 0);
+        assert!(fit.inliers.iter().all(|&b| b));
+        assert!(lmeds(&rows[..6], &LmedsConfig::default(), &mut rng).is_none());
         let ds = least_squares(&rows).unwrap();
         assert_relative_eq!(ds[0], 1.0, epsilon = 1e-9);
     }

@@ -214,6 +214,15 @@ struct Measurement {
     row: Row,
 }
 
+/// How far to search from each control point.
+#[derive(Clone, Copy, Debug)]
+enum Window {
+    /// `γ √S` from the filter's predicted covariance (section 5.4.4).
+    Gated,
+    /// A fixed half-length, pixels.
+    Fixed(f64),
+}
+
 /// The multi-camera, multi-object tracker.
 #[derive(Clone, Debug)]
 pub struct Tracker {
@@ -404,8 +413,13 @@ impl Tracker {
             let mut last: Vec<Measurement> = Vec::new();
             let mut last_inliers: Vec<bool> = Vec::new();
             for it in 0..self.config.iterations {
+                let window = if it == 0 {
+                    Window::Gated
+                } else {
+                    Window::Fixed(self.config.refine_radius)
+                };
                 let (new_pose, report, meas, inliers) =
-                    self.iterate(oi, &pose, vis, images, it == 0, &mut times);
+                    self.iterate(oi, &pose, vis, images, window, &mut times);
                 iterations.push(report);
                 match new_pose {
                     Some(p) => {
@@ -506,7 +520,17 @@ impl Tracker {
                     view(cam, &o.model, &pose, 0, &occluders, &o.points, &v).visible_indices()
                 })
                 .collect();
-            let (p, report, _, _) = self.iterate(index, &pose, &vis, images, it == 0, &mut times);
+            // Without a filter to gate by, the window halves from the largest.
+            let radius =
+                (self.config.max_radius * 0.5f64.powi(it as i32)).max(self.config.refine_radius);
+            let (p, report, _, _) = self.iterate(
+                index,
+                &pose,
+                &vis,
+                images,
+                Window::Fixed(radius),
+                &mut times,
+            );
             if let Some(p) = p {
                 pose = p;
             }
@@ -523,7 +547,7 @@ impl Tracker {
         pose: &Isometry3<f64>,
         visible: &[Vec<usize>],
         images: &[GrayView<'_>],
-        gated: bool,
+        window: Window,
         times: &mut StageTimes,
     ) -> (
         Option<Isometry3<f64>>,
@@ -548,11 +572,12 @@ impl Tracker {
                 };
                 let a_vec = pp.jacobian.transpose() * pp.normal;
                 let a: [f64; 6] = a_vec.into();
-                let radius = if gated {
-                    let s = o.filter.innovation_variance(&a, r);
-                    (config.gamma * s.sqrt()).clamp(config.min_radius, config.max_radius)
-                } else {
-                    config.refine_radius
+                let radius = match window {
+                    Window::Gated => {
+                        let s = o.filter.innovation_variance(&a, r);
+                        (config.gamma * s.sqrt()).clamp(config.min_radius, config.max_radius)
+                    }
+                    Window::Fixed(radius) => radius,
                 };
                 let probe = EdgeProbe {
                     point: pp.point,
