@@ -71,6 +71,15 @@ impl Idents {
     }
 }
 
+/// The `Actions` method name of every action (`None` for built-ins), in id order.
+pub fn action_methods(m: &Machine) -> Vec<Option<String>> {
+    Idents::new(m, &GenOptions::default())
+        .actions
+        .into_iter()
+        .map(|a| a.map(|i| i.to_string()))
+        .collect()
+}
+
 /// Everything the emitters share.
 struct Gen<'a> {
     m: &'a Machine,

@@ -73,7 +73,7 @@ mod table;
 #[cfg(test)]
 mod tests;
 
-pub use emit::STEP_LIMIT;
+pub use emit::{STEP_LIMIT, action_methods};
 pub use table::table_json;
 
 use crate::model::Machine;

@@ -1,0 +1,394 @@
+//! ns per event for the same two machines — a flat ring of four states and a
+//! three-level hierarchy with entry/exit actions — written with this crate's
+//! `machine!`, with statig 0.4 and with smlang 0.8 (which has no hierarchy:
+//! its version of the nested machine is the flattened equivalent, the
+//! crossing rows running the exit and entry work as one action).
+//!
+//! Every implementation counts the same action calls, so each does the same
+//! work per event; `cargo bench -p integration-tests --bench dispatch`.
+
+use criterion::{BatchSize, Criterion, Throughput, black_box, criterion_group, criterion_main};
+use runtime::machine::{ActionResult, Ctx, StateMachine};
+
+/// Events per measured batch.
+const BATCH: usize = 1024;
+
+/// The event pattern both machines get: mostly transitions, some internal
+/// events (`true` = Next, `false` = Ping / Tick).
+const PATTERN: [bool; 8] = [true, true, false, true, false, true, true, false];
+
+fn events() -> Vec<bool> {
+    (0..BATCH).map(|i| PATTERN[i % PATTERN.len()]).collect()
+}
+
+#[derive(Default)]
+struct Counters {
+    count: u64,
+    enter: u64,
+    leave: u64,
+}
+
+impl Counters {
+    fn total(&self) -> u64 {
+        self.count + self.enter + self.leave
+    }
+}
+
+mod ours {
+    use super::*;
+
+    fsm_macros::machine!("benches/fsm/flat.fsm");
+    fsm_macros::machine!("benches/fsm/nested.fsm");
+
+    impl flat::Actions for Counters {
+        type Payload = ();
+        fn count(&mut self, _: &mut Ctx<'_, flat::Event, ()>) -> ActionResult {
+            self.count += 1;
+            Ok(())
+        }
+    }
+
+    impl nested::Actions for Counters {
+        type Payload = ();
+        fn enter(&mut self, _: &mut Ctx<'_, nested::Event, ()>) -> ActionResult {
+            self.enter += 1;
+            Ok(())
+        }
+        fn count(&mut self, _: &mut Ctx<'_, nested::Event, ()>) -> ActionResult {
+            self.count += 1;
+            Ok(())
+        }
+        fn leave(&mut self, _: &mut Ctx<'_, nested::Event, ()>) -> ActionResult {
+            self.leave += 1;
+            Ok(())
+        }
+    }
+
+    pub fn flat_machine() -> flat::Machine<Counters> {
+        let mut m = flat::Machine::new(Counters::default());
+        m.start(&(), &mut ());
+        m
+    }
+
+    pub fn run_flat(m: &mut flat::Machine<Counters>, events: &[bool]) -> u64 {
+        for &next in events {
+            let e = if next { flat::Event::Next } else { flat::Event::Ping };
+            m.dispatch(black_box(e), &(), &mut ());
+        }
+        m.actions().total()
+    }
+
+    pub fn nested_machine() -> nested::Machine<Counters> {
+        let mut m = nested::Machine::new(Counters::default());
+        m.start(&(), &mut ());
+        m
+    }
+
+    pub fn run_nested(m: &mut nested::Machine<Counters>, events: &[bool]) -> u64 {
+        for &next in events {
+            let e = if next { nested::Event::Next } else { nested::Event::Tick };
+            m.dispatch(black_box(e), &(), &mut ());
+        }
+        m.actions().total()
+    }
+}
+
+mod with_statig {
+    pub mod flat {
+        use super::super::Counters;
+        use statig::prelude::*;
+
+        pub enum Event {
+            Next,
+            Ping,
+        }
+
+        #[state_machine(initial = "State::a()")]
+        impl Counters {
+            #[state]
+            fn a(&mut self, event: &Event) -> Outcome<State> {
+                self.count += 1;
+                match event {
+                    Event::Next => Transition(State::b()),
+                    Event::Ping => Handled,
+                }
+            }
+            #[state]
+            fn b(&mut self, event: &Event) -> Outcome<State> {
+                self.count += 1;
+                match event {
+                    Event::Next => Transition(State::c()),
+                    Event::Ping => Handled,
+                }
+            }
+            #[state]
+            fn c(&mut self, event: &Event) -> Outcome<State> {
+                self.count += 1;
+                match event {
+                    Event::Next => Transition(State::d()),
+                    Event::Ping => Handled,
+                }
+            }
+            #[state]
+            fn d(&mut self, event: &Event) -> Outcome<State> {
+                self.count += 1;
+                match event {
+                    Event::Next => Transition(State::a()),
+                    Event::Ping => Handled,
+                }
+            }
+        }
+    }
+
+    pub mod nested {
+        use statig::prelude::*;
+
+        /// statig implements its machine on the shared-storage type; a second
+        /// machine needs a second type.
+        #[derive(Default)]
+        pub struct Hsm(pub super::super::Counters);
+
+        pub enum Event {
+            Next,
+            Tick,
+        }
+
+        #[state_machine(initial = "State::l1()")]
+        impl Hsm {
+            #[state(superstate = "left")]
+            fn l1(&mut self, event: &Event) -> Outcome<State> {
+                match event {
+                    Event::Next => {
+                        self.0.count += 1;
+                        Transition(State::l2())
+                    }
+                    _ => Super,
+                }
+            }
+            #[state(superstate = "left")]
+            fn l2(&mut self, event: &Event) -> Outcome<State> {
+                match event {
+                    Event::Next => {
+                        self.0.count += 1;
+                        Transition(State::r1())
+                    }
+                    _ => Super,
+                }
+            }
+            #[state(superstate = "right")]
+            fn r1(&mut self, event: &Event) -> Outcome<State> {
+                match event {
+                    Event::Next => {
+                        self.0.count += 1;
+                        Transition(State::r2())
+                    }
+                    _ => Super,
+                }
+            }
+            #[state(superstate = "right")]
+            fn r2(&mut self, event: &Event) -> Outcome<State> {
+                match event {
+                    Event::Next => {
+                        self.0.count += 1;
+                        Transition(State::l1())
+                    }
+                    _ => Super,
+                }
+            }
+            #[superstate(superstate = "top", entry_action = "enter", exit_action = "leave")]
+            fn left(event: &Event) -> Outcome<State> {
+                Super
+            }
+            #[superstate(superstate = "top", entry_action = "enter", exit_action = "leave")]
+            fn right(event: &Event) -> Outcome<State> {
+                Super
+            }
+            #[superstate(entry_action = "enter")]
+            fn top(&mut self, event: &Event) -> Outcome<State> {
+                match event {
+                    Event::Tick => {
+                        self.0.count += 1;
+                        Handled
+                    }
+                    Event::Next => Handled,
+                }
+            }
+            #[action]
+            fn enter(&mut self) {
+                self.0.enter += 1;
+            }
+            #[action]
+            fn leave(&mut self) {
+                self.0.leave += 1;
+            }
+        }
+    }
+}
+
+mod with_smlang {
+    pub mod flat {
+        use smlang::statemachine;
+
+        statemachine! {
+            transitions: {
+                *A + Next / count = B,
+                B + Next / count = C,
+                C + Next / count = D,
+                D + Next / count = A,
+                _ + Ping / count,
+            }
+        }
+
+        #[derive(Default)]
+        pub struct Context(pub super::super::Counters);
+
+        impl StateMachineContext for Context {
+            fn count(&mut self) -> Result<(), ()> {
+                self.0.count += 1;
+                Ok(())
+            }
+        }
+    }
+
+    pub mod nested {
+        use smlang::statemachine;
+
+        statemachine! {
+            transitions: {
+                *L1 + Next / count = L2,
+                L2 + Next / cross = R1,
+                R1 + Next / count = R2,
+                R2 + Next / cross = L1,
+                _ + Tick / count,
+            }
+        }
+
+        /// Starts as the others do after entering Top, Left and L1.
+        pub struct Context(pub super::super::Counters);
+
+        impl Default for Context {
+            fn default() -> Self {
+                let mut c = super::super::Counters::default();
+                c.enter = 2;
+                Context(c)
+            }
+        }
+
+        impl StateMachineContext for Context {
+            fn count(&mut self) -> Result<(), ()> {
+                self.0.count += 1;
+                Ok(())
+            }
+            /// The row action, the exit of one composite, the entry of the other.
+            fn cross(&mut self) -> Result<(), ()> {
+                self.0.count += 1;
+                self.0.leave += 1;
+                self.0.enter += 1;
+                Ok(())
+            }
+        }
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let events = events();
+
+    // Same work everywhere: check the counters agree before timing.
+    let ours_flat = ours::run_flat(&mut ours::flat_machine(), &events);
+    let mut sf = Counters::default().state_machine();
+    for &n in &events {
+        sf.handle(&if n { with_statig::flat::Event::Next } else { with_statig::flat::Event::Ping });
+    }
+    let statig_flat = sf.inner().total();
+    let mut mf = with_smlang::flat::StateMachine::new(with_smlang::flat::Context::default());
+    for &n in &events {
+        let _ = mf.process_event(if n { with_smlang::flat::Events::Next } else { with_smlang::flat::Events::Ping });
+    }
+    assert_eq!(ours_flat, statig_flat);
+    assert_eq!(ours_flat, mf.context().0.total());
+
+    let ours_nested = ours::run_nested(&mut ours::nested_machine(), &events);
+    let mut sn = with_statig::nested::Hsm::default().state_machine();
+    for &n in &events {
+        sn.handle(&if n { with_statig::nested::Event::Next } else { with_statig::nested::Event::Tick });
+    }
+    let mut mn = with_smlang::nested::StateMachine::new(with_smlang::nested::Context::default());
+    for &n in &events {
+        let _ = mn.process_event(if n { with_smlang::nested::Events::Next } else { with_smlang::nested::Events::Tick });
+    }
+    assert_eq!(ours_nested, sn.inner().0.total());
+    assert_eq!(ours_nested, mn.context().0.total());
+
+    let mut g = c.benchmark_group("flat");
+    g.throughput(Throughput::Elements(BATCH as u64));
+    g.bench_function("fsm-macros", |b| {
+        b.iter_batched_ref(ours::flat_machine, |m| ours::run_flat(m, &events), BatchSize::SmallInput)
+    });
+    g.bench_function("statig", |b| {
+        b.iter_batched_ref(
+            || {
+                let mut m = Counters::default().state_machine();
+                m.init();
+                m
+            },
+            |m| {
+                for &n in &events {
+                    m.handle(&black_box(if n { with_statig::flat::Event::Next } else { with_statig::flat::Event::Ping }));
+                }
+                m.inner().total()
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    g.bench_function("smlang", |b| {
+        b.iter_batched_ref(
+            || with_smlang::flat::StateMachine::new(with_smlang::flat::Context::default()),
+            |m| {
+                for &n in &events {
+                    let _ = m.process_event(black_box(if n { with_smlang::flat::Events::Next } else { with_smlang::flat::Events::Ping }));
+                }
+                m.context().0.total()
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("nested");
+    g.throughput(Throughput::Elements(BATCH as u64));
+    g.bench_function("fsm-macros", |b| {
+        b.iter_batched_ref(ours::nested_machine, |m| ours::run_nested(m, &events), BatchSize::SmallInput)
+    });
+    g.bench_function("statig", |b| {
+        b.iter_batched_ref(
+            || {
+                let mut m = with_statig::nested::Hsm::default().state_machine();
+                m.init();
+                m
+            },
+            |m| {
+                for &n in &events {
+                    m.handle(&black_box(if n { with_statig::nested::Event::Next } else { with_statig::nested::Event::Tick }));
+                }
+                m.inner().0.total()
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    g.bench_function("smlang", |b| {
+        b.iter_batched_ref(
+            || with_smlang::nested::StateMachine::new(with_smlang::nested::Context::default()),
+            |m| {
+                for &n in &events {
+                    let _ = m.process_event(black_box(if n { with_smlang::nested::Events::Next } else { with_smlang::nested::Events::Tick }));
+                }
+                m.context().0.total()
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
