@@ -1,5 +1,13 @@
-//! Rig drivers: the device traits the supervisors use, the simulated rig behind
-//! them, and the CAN transport ([`can`], owned by the CAN work) that carries the
-//! real rig's frames and, in simulation, the simulated devices' frames.
+//! Rig drivers: the device traits the supervisors use ([`devices`]), the
+//! simulated rig behind them ([`sim`]), and the CAN transport ([`can`], owned
+//! by the CAN work) that carries the real rig's frames and, in simulation, the
+//! simulated devices' frames.
 
 pub mod can;
+pub mod devices;
+pub mod sim;
+
+pub use devices::{
+    Buttons, DeviceError, DeviceKind, ForceTorqueSensor, MasterDevice, MasterReading, SilenceMonitor, SlaveDevice,
+    SlaveFeedback, Stamp, WrenchReading,
+};
