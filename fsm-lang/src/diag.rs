@@ -272,9 +272,18 @@ impl Diagnostics {
             d.message
         );
         let file = SimpleFile::new(self.file_name.as_str(), self.source.as_str());
+        // Spans are byte ranges; keep them inside the text and on character
+        // boundaries whatever produced them.
+        let text = self.source.as_str();
         let clamp = |s: Span| {
-            let end = s.end.min(self.source.len());
-            let start = s.start.min(end);
+            let mut end = s.end.min(text.len());
+            while !text.is_char_boundary(end) {
+                end += 1;
+            }
+            let mut start = s.start.min(end);
+            while !text.is_char_boundary(start) {
+                start -= 1;
+            }
             start..end
         };
         let mut labels =

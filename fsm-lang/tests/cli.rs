@@ -80,12 +80,22 @@ fn table_json_has_the_brief_shape_in_order() {
     let o = fsm(&["table", &fixture("ok/nested.fsm"), "--json"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let text = String::from_utf8(o.stdout).unwrap();
-    let keys = ["initial", "states", "parents", "events", "actions", "transitions"];
+    let keys = [
+        "initial",
+        "states",
+        "parents",
+        "events",
+        "actions",
+        "transitions",
+    ];
     let positions: Vec<usize> = keys
         .iter()
         .map(|k| text.find(&format!("\"{k}\"")).unwrap())
         .collect();
-    assert!(positions.windows(2).all(|w| w[0] < w[1]), "keys out of order");
+    assert!(
+        positions.windows(2).all(|w| w[0] < w[1]),
+        "keys out of order"
+    );
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["initial"], "Operating");
     assert_eq!(v["parents"]["Free-Motion"], "Manual");

@@ -50,10 +50,7 @@ fn ok_fixtures_compile_and_snapshot() {
             format!("ok_table_{}", stem(&f)),
             fsm_lang::table::to_json(&m)
         );
-        insta::assert_snapshot!(
-            format!("ok_warnings_{}", stem(&f)),
-            c.diagnostics.render()
-        );
+        insta::assert_snapshot!(format!("ok_warnings_{}", stem(&f)), c.diagnostics.render());
         let formatted = fsm_lang::format::format_source(&name, &bytes).unwrap();
         insta::assert_snapshot!(format!("ok_fmt_{}", stem(&f)), formatted);
         let again = fsm_lang::format::format_source(&name, formatted.as_bytes()).unwrap();
@@ -76,7 +73,11 @@ fn expectations(text: &str) -> Vec<(String, usize, usize)> {
         .map(|rest| {
             let (code, at) = rest.trim().split_once(' ').unwrap();
             let (line, col) = at.split_once(':').unwrap();
-            (code.to_string(), line.parse().unwrap(), col.parse().unwrap())
+            (
+                code.to_string(),
+                line.parse().unwrap(),
+                col.parse().unwrap(),
+            )
         })
         .collect()
 }
@@ -109,10 +110,7 @@ fn err_fixtures_report_what_they_expect() {
                 "{name}: expected {code} at {at}, found {found:?}"
             );
         }
-        let any_error = c
-            .diagnostics
-            .iter()
-            .any(|d| d.severity == Severity::Error);
+        let any_error = c.diagnostics.iter().any(|d| d.severity == Severity::Error);
         assert_eq!(c.machine.is_none(), any_error, "{name}");
         insta::assert_snapshot!(format!("err_{}", stem(&f)), c.diagnostics.render());
     }
@@ -135,7 +133,8 @@ fn thesis_tracker_names_the_state_it_probably_meant() {
 
 #[test]
 fn every_error_in_a_file_is_reported() {
-    let src = b"Start:\n    (--) Go -> Nowhere\n    (--) Stop -> Elsewhere\nStart:\n    Oops -> Start\n";
+    let src =
+        b"Start:\n    (--) Go -> Nowhere\n    (--) Stop -> Elsewhere\nStart:\n    Oops -> Start\n";
     let c = fsm_lang::compile("many.fsm", src);
     let codes: Vec<&str> = c.diagnostics.errors().map(|d| d.code.as_str()).collect();
     assert_eq!(

@@ -202,7 +202,12 @@ proptest! {
 fn a_deep_superstate_chain_and_wide_file_check() {
     let mut src = String::new();
     for i in 0..5_000 {
-        src.push_str(&format!("S{i}: <S{}>\n    (--) E{} -> S{}\n", i + 1, i % 50, (i + 7) % 5_000));
+        src.push_str(&format!(
+            "S{i}: <S{}>\n    (--) E{} -> S{}\n",
+            i + 1,
+            i % 50,
+            (i + 7) % 5_000
+        ));
     }
     src.push_str("S5000:\n    (--) Done ->\n");
     let c = fsm_lang::compile("chain.fsm", src.as_bytes());
