@@ -7,6 +7,7 @@ pub mod camera;
 pub mod model;
 pub mod render;
 pub mod so3;
+pub mod source;
 pub mod visibility;
 pub mod visp;
 
