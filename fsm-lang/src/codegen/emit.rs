@@ -326,7 +326,7 @@ impl Gen<'_> {
             pub const ACTIONS: [&str; #n_actions] = [ #( #actions ),* ];
         };
         if self.opts.metadata {
-            let table = lit(&super::table::table_json(self.m));
+            let table = lit(&crate::table::to_json(self.m));
             let dot = lit(&crate::diagram::dot(self.m));
             let mermaid = lit(&crate::diagram::mermaid(self.m));
             out.extend(quote! {

@@ -69,12 +69,10 @@
 mod emit;
 mod names;
 pub mod plan;
-mod table;
 #[cfg(test)]
 mod tests;
 
 pub use emit::{STEP_LIMIT, action_methods};
-pub use table::table_json;
 
 use crate::model::Machine;
 use proc_macro2::{Span, TokenStream};
