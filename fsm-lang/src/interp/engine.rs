@@ -295,14 +295,23 @@ impl<'m> Interpreter<'m> {
     /// `Dialog-Return` run by the move's own `$exit`/`$entry` actions pops
     /// again and moves again (bounded by the stack depth).
     fn run_pending_returns(&mut self, d: &mut Dispatch) -> bool {
-        let mut moved = false;
+        let mut moves = 0;
         while let Some(popped) = d.pending_return.take() {
+            // `$entry` lists that call and `$exit` lists that return could
+            // otherwise move back and forth for ever.
+            if moves == Builtin::STACK_DEPTH {
+                d.fail(format!(
+                    "runaway Dialog-Return: more than {} return moves in one dispatch",
+                    Builtin::STACK_DEPTH
+                ));
+                break;
+            }
             let path = path::return_path(self.machine, self.leaf, popped);
             self.run_path(d, &path);
             self.leaf = popped;
-            moved = true;
+            moves += 1;
         }
-        moved
+        moves > 0
     }
 
     /// Run an action list until an action raises an exception or fails.

@@ -89,7 +89,7 @@
 //!   leaf itself exits and re-enters it). When `Dialog-Return` runs in an
 //!   `$exit`/`$entry` list, the interrupted transition completes first and the
 //!   return move follows it; a `Dialog-Return` in the return move's own lists
-//!   moves again. Then `Return` is dispatched in the popped state (unless an
+//!   moves again (at most 20 return moves in one dispatch, then an error). Then `Return` is dispatched in the popped state (unless an
 //!   earlier exception of the same dispatch wins). An empty stack, or a dialog
 //!   with no `Return` event, is an error.
 //! - `Terminate-The-Program` ends the machine after the current dispatch: its
@@ -103,8 +103,8 @@
 //! Built-ins also obey `--raise`/`--next`, after their own effect.
 //!
 //! **Errors** (outcome `error`, with `"message"`): stack overflow, stack
-//! underflow, `Dialog-Return` without a `Return` event, and a runaway event
-//! loop. An error cuts its action list short like an exception (in a row's
+//! underflow, `Dialog-Return` without a `Return` event, more than 20 return
+//! moves in one dispatch, and a runaway event loop. An error cuts its action list short like an exception (in a row's
 //! actions: no state change; in an `$exit`/`$entry` list the transition
 //! completes) but nothing is dispatched after it: the machine waits for the
 //! next external event and stays usable. One external event (or the start) may

@@ -287,6 +287,32 @@ fn dialog_return_in_an_entry_list_moves_after_the_transition() {
 }
 
 #[test]
+fn return_moves_that_call_and_return_for_ever_are_an_error() {
+    let mut b = Builder::new();
+    b.state("A", None)
+        .entry("A", &["Dialog-Call"])
+        .exit("A", &["Dialog-Return"])
+        .row("A", "Go", Some("B"), &[])
+        .row("A", "Return", None, &[])
+        .state("B", None)
+        .entry("B", &["Dialog-Call"])
+        .exit("B", &["Dialog-Return"]);
+    let m = b.build();
+    // Start pushes A; Go exits A (pops A: a return is pending) and enters B
+    // (pushes A); the return move exits B (pops A again) and enters A
+    // (pushes A), and so on.
+    let r = run(&m, &Behaviour::default(), &["Go"]);
+    assert_eq!(r[1].outcome, "error", "{:?}", r[1]);
+    assert!(
+        r[1].message
+            .as_deref()
+            .unwrap()
+            .contains("runaway Dialog-Return")
+    );
+    assert!(m.state(m.find_state(&r[1].to).unwrap()).is_leaf());
+}
+
+#[test]
 fn dialog_stack_overflows_at_depth_twenty() {
     let mut b = Builder::new();
     b.state("S", None)
