@@ -338,3 +338,71 @@ mod tests {
         assert!(cube_u < tower_u);
     }
 }
+
+#[cfg(test)]
+mod render_check {
+    use super::*;
+    use crate::render::{CameraView, Mesh, RenderConfig, Renderer, SceneObject};
+
+    /// The renderer, driven by the ground-truth cameras, must cover the same
+    /// pixels as the objects in ViSP's own images: this pins down the camera
+    /// conventions (axes, principal point, pixel centres) against ViSP.
+    #[test]
+    fn rendered_castle_matches_the_visp_images() {
+        let root =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/visp-castle-simu");
+        if !root.is_dir() {
+            eprintln!("skipped: {} not found", root.display());
+            return;
+        }
+        let seq = CastleSequence::open(&root).unwrap();
+        let model = seq.castle_with_cube().unwrap();
+        let objects = [SceneObject::new(
+            Mesh::from_model(&model, 1.0),
+            Isometry3::identity(),
+        )];
+        let config = RenderConfig {
+            background: 0.0,
+            noise_sigma: 0.0,
+            supersample: 1,
+            lighting: crate::render::Lighting {
+                ambient: 1.0,
+                diffuse: 0.0,
+                ..Default::default()
+            },
+            ..RenderConfig::default()
+        };
+        let mut renderer = Renderer::new(config);
+        for i in [0, 20, 39] {
+            let view = CameraView {
+                camera: seq.camera(i).unwrap(),
+                width: 640,
+                height: 480,
+            };
+            let mask = renderer.render(&view, 0, &objects, 0);
+            let real = crate::source::sequence::read_gray(&seq.images[i]).unwrap();
+            // The background of the ViSP images is a flat dark gray (~64).
+            let bg = real.get_pixel(2, 2).0[0] as i32;
+            let (mut both, mut either) = (0usize, 0usize);
+            for (m, r) in mask.as_raw().iter().zip(real.as_raw()) {
+                let ours = *m > 128;
+                let theirs = (*r as i32 - bg).abs() > 6;
+                both += (ours && theirs) as usize;
+                either += (ours || theirs) as usize;
+            }
+            // The images show more than the .cao models (the pillar under the
+            // tower), so check that what we draw is there, and that it is most
+            // of what is there.
+            let drawn = mask.as_raw().iter().filter(|m| **m > 128).count();
+            let precision = both as f64 / drawn as f64;
+            let iou = both as f64 / either as f64;
+            if std::env::var_os("VISION_DUMP").is_some() {
+                mask.save(format!("/tmp/castle_mask_{i}.png")).unwrap();
+            }
+            assert!(
+                precision > 0.98 && iou > 0.75,
+                "frame {i}: precision {precision:.3}, overlap {iou:.3}"
+            );
+        }
+    }
+}
