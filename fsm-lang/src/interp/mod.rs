@@ -5,6 +5,28 @@
 //! list; [`Interpreter`] steps one event at a time. Every dispatch yields one
 //! [`TraceRecord`] (a line of `fsm sim --json`).
 //!
+//! ```
+//! use fsm_lang::interp::{Behaviour, Interpreter, simulate, to_json_lines};
+//!
+//! let source = b"Idle:\n    (--) Go -> Busy\n          + Start\n\
+//!                Busy:\n    (--) $entry ->\n          + Spin-Up\n";
+//! let machine = fsm_lang::compile("demo.fsm", source).machine.unwrap();
+//! let go = machine.find_event("Go").unwrap();
+//! assert_eq!(
+//!     to_json_lines(&simulate(&machine, &Behaviour::default(), &[go])),
+//!     concat!(
+//!         r#"{"event":null,"from":null,"to":"Idle","actions":[],"outcome":"init"}"#, "\n",
+//!         r#"{"event":"Go","from":"Idle","to":"Busy","actions":["Start","Spin-Up"],"outcome":"transition"}"#, "\n",
+//!     )
+//! );
+//!
+//! // The same, one event at a time.
+//! let mut interp = Interpreter::new(&machine, Behaviour::default());
+//! interp.start();
+//! interp.dispatch(go);
+//! assert_eq!(machine.state(interp.active_leaf()).name.text, "Busy");
+//! ```
+//!
 //! # Semantics
 //!
 //! The examples use this machine (three levels, a `Defaults` state):
