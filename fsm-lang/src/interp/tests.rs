@@ -463,3 +463,40 @@ fn json_lines_end_in_newlines() {
     assert_eq!(text.lines().count(), 2);
     assert!(text.ends_with('\n'));
 }
+
+/// The machine of the module docs, as written there, compiles and behaves as
+/// the docs say.
+#[test]
+fn module_doc_example_behaves_as_documented() {
+    let source = "\
+Top:                         ! level 0
+    (--) Reset -> Top        ! external self-transition on an ancestor
+    (--) Ping  ->            ! internal: no exits, no entries
+    { A:                     ! level 1
+        (--) $entry ->  + Enter-A
+        (--) $exit  ->  + Leave-A
+        (--) Go     -> B
+        { A1:                ! level 2, a leaf
+            (--) $exit -> + Leave-A1
+          A2: }
+      B:
+        (--) $entry -> + Enter-B
+    }
+Defaults:
+    (--) Stop  -> Top
+    (--) Error ->            ! blank next here: stay where the machine was
+";
+    let compiled = crate::compile("doc.fsm", source.as_bytes());
+    let m = compiled.machine.expect("the doc example compiles");
+    let r = run(&m, &Behaviour::default(), &["Reset", "Go", "Error", "Ping"]);
+    assert_eq!(
+        lines(&r),
+        [
+            r#"{"event":null,"from":null,"to":"A1","actions":["Enter-A"],"outcome":"init"}"#,
+            r#"{"event":"Reset","from":"A1","to":"A1","actions":["Leave-A1","Leave-A","Enter-A"],"outcome":"transition"}"#,
+            r#"{"event":"Go","from":"A1","to":"B","actions":["Leave-A1","Leave-A","Enter-B"],"outcome":"transition"}"#,
+            r#"{"event":"Error","from":"B","to":"B","actions":[],"outcome":"internal"}"#,
+            r#"{"event":"Ping","from":"B","to":"B","actions":[],"outcome":"internal"}"#,
+        ]
+    );
+}
