@@ -82,3 +82,22 @@ fn every_state_is_drawn() {
         }
     }
 }
+
+/// `fsm dot` and `fsm mermaid` print exactly these diagrams.
+#[test]
+fn cli_prints_the_same_diagrams() {
+    use std::process::Command;
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/sim");
+    for stem in ["tracker", "nested"] {
+        let m = machine(stem);
+        for (command, expected) in [("dot", dot(&m)), ("mermaid", mermaid(&m))] {
+            let out = Command::new(env!("CARGO_BIN_EXE_fsm"))
+                .arg(command)
+                .arg(dir.join(format!("{stem}.fsm")))
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "fsm {command} {stem}: {out:?}");
+            assert_eq!(String::from_utf8_lossy(&out.stdout), expected);
+        }
+    }
+}
