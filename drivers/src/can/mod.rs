@@ -8,18 +8,24 @@
 //!   loss, delay and error injection);
 //! - [`candump`]: candump `-l` logs of a run and their replay;
 //! - [`link`]: frames to messages per cycle, with every fault counted;
+//! - [`devices`]: the device traits over CAN ([`CanLink`], the controller's end);
+//! - [`sim_nodes`]: the simulated rig's devices as bus nodes;
 //! - `socket` (feature `socketcan`): the real rig's SocketCAN interfaces.
 
 pub mod bits;
 pub mod bus;
 pub mod candump;
+pub mod devices;
 pub mod frame;
 pub mod link;
 pub mod load;
 pub mod map;
+pub mod sim_nodes;
 #[cfg(feature = "socketcan")]
 pub mod socket;
 
+pub use devices::CanLink;
+pub use sim_nodes::SimCanDevices;
 pub use bus::{BusError, CanBus, Faults, Received, VirtualBus, VirtualNode};
 pub use frame::{CanFrame, FrameError};
 pub use link::{LinkCounters, LinkEvent, LinkMonitor};
