@@ -54,7 +54,9 @@ fn post_to_dispatch(c: &mut Criterion) {
     let a = threads
         .spawn(Process::<Demo>::new("latency", Demo::new(probe.clone()), 0))
         .expect("spawn");
-    c.bench_function("post_to_dispatch (paced, receiver blocked)", |b| {
+    let mut group = c.benchmark_group("latency");
+    group.sample_size(20);
+    group.bench_function("post_to_dispatch (paced, receiver blocked)", |b| {
         b.iter_custom(|iters| {
             let start = Instant::now();
             for _ in 0..iters {
@@ -158,7 +160,9 @@ fn timer_lateness(c: &mut Criterion) {
                     }
                 });
             }
-            c.bench_function(label, |b| {
+            let mut group = c.benchmark_group("timer");
+            group.sample_size(10);
+            group.bench_function(label, |b| {
                 b.iter_custom(|iters| {
                     let target = probe.ticks() + iters;
                     let start = Instant::now();
@@ -168,6 +172,7 @@ fn timer_lateness(c: &mut Criterion) {
                     start.elapsed()
                 })
             });
+            group.finish();
             stop.store(true, Ordering::Relaxed);
         });
         let m = a.metrics();

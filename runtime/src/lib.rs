@@ -14,18 +14,42 @@
 //! | one process per supervisor        | [`Threads`]: one OS thread per process           |
 //! | (none)                            | [`Sim`]: deterministic scheduler, virtual clock  |
 //!
+//! # Design
+//!
 //! - [`machine`] is the contract generated machines implement ([`StateMachine`]);
 //!   it needs no `std`. Everything else is behind the `std` feature (default).
-//! - A [`Process`] is run by an executor: [`Threads`] (the rig) or [`Sim`]
-//!   (tests and simulation). Both share the same loop body, so the same
-//!   inputs give the same dispatches, in the same order, per process.
-//! - Failures are values ([`SendError`]): a full mailbox, a stopped or faulted
-//!   process, a timeout, an unhandled event, a missing reply.
+//! - A [`Process`] is a machine (which owns its actions), a bounded mailbox,
+//!   its timers and optionally a tracer. An executor runs it: [`Threads`]
+//!   gives each process an OS thread that sleeps until mail or its next timer
+//!   (the rig); [`Sim`] steps all processes on one thread on a
+//!   [`VirtualClock`] (tests, simulation). Both run the same loop body, so a
+//!   process sees the same events in the same order under either.
+//! - Mailboxes are crossbeam-channel bounded channels ([`mailbox`] says why):
+//!   [`Address::post`] is fire and forget, [`Address::send`] is request/reply
+//!   with a timeout, [`Address::request`] gives a [`Pending`] reply handle. The
+//!   machine's `Reply-Ok` / `Reply-Error` answer; everything else is a
+//!   [`SendError`] value: a full mailbox, a stopped or faulted process, a
+//!   timeout, an unhandled event, a missing reply. Nothing hangs or panics.
+//! - [`Timer`]s (periodic, drift-free; one-shot; also armed at run time with
+//!   [`Address::arm`]) are delivered as events; late ticks are counted as
+//!   deadline misses and can raise a miss event ([`timer`]).
 //! - Panicking actions are caught ([`supervise`]): the machine's `Exception`
-//!   event takes them, or the process faults and the supervisor is told
-//!   ([`Notice`]); other processes carry on.
-//! - Every dispatched step can be traced ([`Tracer`], [`TraceRecord`]) and the
-//!   trace replayed ([`replay()`]); metrics are HdrHistograms ([`ProcessMetrics`]).
+//!   event takes them, or the process faults and its supervisor is told
+//!   ([`Notice`]); other processes carry on. Shutdown ([`StopMode`]) drains
+//!   or refuses, and reports, every queued event.
+//! - [`board`]s share latest values (poses, forces, images) between
+//!   processes: one writer, lock-free readers, never a torn value (arc-swap).
+//! - Every dispatched step can be traced ([`Tracer`], [`TraceRecord`]: the
+//!   `fsm sim --json` record plus time, process and latency) to a ring and a
+//!   JSON-lines file, and a trace replayed into a fresh machine ([`replay()`]).
+//! - Metrics per process ([`ProcessMetrics`], HdrHistogram): queue depth,
+//!   post-to-dispatch and dispatch latency, timer lateness, misses.
+//! - [`realtime`]: SCHED_FIFO and `mlockall` when permitted, a warning and
+//!   normal scheduling otherwise.
+//! - Across hosts, processes are meant to talk over existing middleware
+//!   (zenoh, BRIEF section 6); this crate has no wire protocol of its own.
+//!
+//! # Example: the deterministic scheduler
 //!
 //! ```
 //! # #[cfg(feature = "std")] {
@@ -55,6 +79,30 @@
 //! demo.post(DemoEvent::Toggle, 0).unwrap();
 //! let reports = sim.shutdown(StopMode::Drain);
 //! assert_eq!(reports[0].drained, 1);
+//! # }
+//! ```
+//!
+//! # Example: threads and a board
+//!
+//! ```
+//! # #[cfg(feature = "std")] {
+//! use std::time::Duration;
+//! use runtime::testing::{Demo, DemoEvent};
+//! use runtime::{board, Process, Reply, StopMode, Threads};
+//!
+//! let mut rig = Threads::new();
+//! let supervisor = rig.notices();
+//! let arm = rig.spawn(Process::<Demo>::new("arm", Demo::default(), 0)).unwrap();
+//! assert_eq!(arm.send(DemoEvent::Get, 0, Duration::from_secs(1)), Ok(Reply::Ok));
+//!
+//! let (mut pose_out, pose_in) = board([0.0f64; 6]);
+//! pose_out.publish([0.1, 0.2, 0.3, 0.0, 0.0, 0.0]);
+//! assert_eq!(pose_in.get()[2], 0.3);
+//!
+//! for report in rig.shutdown(StopMode::Drain) {
+//!     assert!(report.refused.is_empty());
+//! }
+//! assert!(supervisor.try_recv().is_err(), "no faults");
 //! # }
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
