@@ -191,6 +191,9 @@ impl Occluders {
 
 /// Crossing-number test (boundary points may go either way).
 fn point_in_polygon(p: &Point2<f64>, poly: &[Point2<f64>]) -> bool {
+    if poly.len() < 3 {
+        return false;
+    }
     let mut inside = false;
     let mut j = poly.len() - 1;
     for i in 0..poly.len() {

@@ -25,6 +25,9 @@ use rand_chacha::ChaCha8Rng;
 
 pub use mesh::{ConeTool, Mesh};
 
+/// Larger supersampling factors are clamped to this.
+pub const MAX_SUPERSAMPLE: u32 = 8;
+
 /// One thing in the scene: a mesh placed by `world_from_object`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneObject {
@@ -117,7 +120,8 @@ pub struct RenderConfig {
     pub distractors: Distractors,
     /// Standard deviation of additive Gaussian noise, gray levels.
     pub noise_sigma: f32,
-    /// Samples per pixel along each axis (1 = no anti-aliasing).
+    /// Samples per pixel along each axis (1 = no anti-aliasing, at most
+    /// [`MAX_SUPERSAMPLE`]).
     pub supersample: u32,
     /// Nearest depth drawn, metres.
     pub near: f64,
@@ -203,7 +207,7 @@ impl Renderer {
             *slot = None;
         }
         slot.get_or_insert_with(|| {
-            let s = config.supersample.max(1) as usize;
+            let s = config.supersample.clamp(1, MAX_SUPERSAMPLE) as usize;
             let (w, h) = (width as usize * s, height as usize * s);
             let mut rng = ChaCha8Rng::seed_from_u64(mix(config.seed, index as u64 + 1, u64::MAX));
             let mut background = vec![config.background; w * h];
@@ -238,7 +242,10 @@ impl Renderer {
         frame: u64,
     ) -> GrayImage {
         let config = self.config;
-        let s = config.supersample.max(1);
+        let s = config.supersample.clamp(1, MAX_SUPERSAMPLE);
+        if view.width == 0 || view.height == 0 {
+            return GrayImage::new(view.width, view.height);
+        }
         let cache = self.cache_for(index, view.width, view.height);
         let target = &mut cache.target;
         target.color.copy_from_slice(&cache.background);
@@ -342,12 +349,16 @@ fn downsample(color: &[f32], w: usize, h: usize, s: usize) -> Vec<f32> {
     let ws = w * s;
     let norm = 1.0 / (s * s) as f32;
     let mut out = vec![0.0f32; w * h];
-    for y in 0..h {
-        let o = &mut out[y * w..(y + 1) * w];
-        for sy in 0..s {
-            let row = &color[(y * s + sy) * ws..(y * s + sy + 1) * ws];
-            for (x, v) in o.iter_mut().enumerate() {
-                *v += row[x * s..x * s + s].iter().sum::<f32>();
+    for (o, block) in out.chunks_exact_mut(w).zip(color.chunks_exact(ws * s)) {
+        for row in block.chunks_exact(ws) {
+            if s == 2 {
+                for (v, pair) in o.iter_mut().zip(row.chunks_exact(2)) {
+                    *v += pair[0] + pair[1];
+                }
+            } else {
+                for (v, cell) in o.iter_mut().zip(row.chunks_exact(s)) {
+                    *v += cell.iter().sum::<f32>();
+                }
             }
         }
         o.iter_mut().for_each(|v| *v *= norm);

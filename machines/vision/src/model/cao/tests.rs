@@ -230,3 +230,24 @@ fn castle_models_load() {
     // Each four-sided face contributes its boundary; shared ones once.
     assert!(cube.edges.len() >= 10 && cube.edges.len() <= 16);
 }
+
+proptest::proptest! {
+    /// No input makes the parser panic: random text, and the cube with one
+    /// byte replaced or a line cut off.
+    #[test]
+    fn never_panics(text in "[ -~\\n]{0,200}", pos in 0usize..400, byte in 0u8..128, cut in 0usize..30) {
+        let _ = parse(&text, Path::new("r.cao"));
+        let mut bytes = CUBE.as_bytes().to_vec();
+        let i = pos % bytes.len();
+        bytes[i] = byte;
+        if let Ok(mutated) = String::from_utf8(bytes) {
+            let _ = parse(&mutated, Path::new("r.cao"));
+        }
+        let lines: Vec<&str> = CUBE.lines().collect();
+        let k = cut % lines.len();
+        let shortened = lines[..k].join("\n");
+        if k < 20 {
+            proptest::prop_assert!(parse(&shortened, Path::new("r.cao")).is_err());
+        }
+    }
+}
