@@ -64,7 +64,14 @@ pub struct WrenchReading {
 impl WrenchReading {
     /// `(force, torque)` as one vector.
     pub fn wrench(&self) -> Vector6<f64> {
-        Vector6::new(self.force.x, self.force.y, self.force.z, self.torque.x, self.torque.y, self.torque.z)
+        Vector6::new(
+            self.force.x,
+            self.force.y,
+            self.force.z,
+            self.torque.x,
+            self.torque.y,
+            self.torque.z,
+        )
     }
 }
 
@@ -82,7 +89,11 @@ pub enum DeviceError {
     #[error("{device:?}: no new data this cycle")]
     NoData { device: DeviceKind },
     #[error("{device:?}: {what} out of range ({value})")]
-    OutOfRange { device: DeviceKind, what: &'static str, value: f64 },
+    OutOfRange {
+        device: DeviceKind,
+        what: &'static str,
+        value: f64,
+    },
     #[error("{device:?}: transport error: {message}")]
     Transport { device: DeviceKind, message: String },
     #[error("{device:?}: device reports a fault: {message}")]

@@ -8,6 +8,6 @@ pub mod devices;
 pub mod sim;
 
 pub use devices::{
-    Buttons, DeviceError, DeviceKind, ForceTorqueSensor, MasterDevice, MasterReading, SilenceMonitor, SlaveDevice,
-    SlaveFeedback, Stamp, WrenchReading,
+    Buttons, DeviceError, DeviceKind, ForceTorqueSensor, MasterDevice, MasterReading,
+    SilenceMonitor, SlaveDevice, SlaveFeedback, Stamp, WrenchReading,
 };

@@ -15,10 +15,10 @@
 
 use super::bus::CanBus;
 use super::link::{LinkCounters, LinkEvent, LinkMonitor};
-use super::map::{self, encode, segment, Kind, Layout, Message, Segment};
+use super::map::{self, Kind, Layout, Message, Segment, encode, segment};
 use crate::devices::{
-    Buttons, DeviceError, DeviceKind, ForceTorqueSensor, MasterDevice, MasterReading, SlaveDevice, SlaveFeedback,
-    Stamp, WrenchReading,
+    Buttons, DeviceError, DeviceKind, ForceTorqueSensor, MasterDevice, MasterReading, SlaveDevice,
+    SlaveFeedback, Stamp, WrenchReading,
 };
 use nalgebra::{Vector3, Vector6};
 
@@ -68,10 +68,12 @@ impl MasterDevice for CanMaster {
         let forces = six(efforts);
         // Check the range now so the caller learns of it in this cycle.
         for (i, &f) in forces.iter().enumerate() {
-            map::quantise(&map::ACTUATOR_FORCE, Layout::Classic, i, f).map_err(|_| DeviceError::OutOfRange {
-                device: DeviceKind::Master,
-                what: "actuator effort",
-                value: f,
+            map::quantise(&map::ACTUATOR_FORCE, Layout::Classic, i, f).map_err(|_| {
+                DeviceError::OutOfRange {
+                    device: DeviceKind::Master,
+                    what: "actuator effort",
+                    value: f,
+                }
             })?;
         }
         self.pending = Some(forces);
@@ -89,10 +91,12 @@ impl SlaveDevice for CanSlave {
     fn command_joints(&mut self, joints: &Vector6<f64>) -> Result<(), DeviceError> {
         let q = six(joints);
         for (i, &v) in q.iter().enumerate() {
-            map::quantise(&map::JOINT, Layout::Classic, i, v).map_err(|_| DeviceError::OutOfRange {
-                device: DeviceKind::Slave,
-                what: "joint command",
-                value: v,
+            map::quantise(&map::JOINT, Layout::Classic, i, v).map_err(|_| {
+                DeviceError::OutOfRange {
+                    device: DeviceKind::Slave,
+                    what: "joint command",
+                    value: v,
+                }
             })?;
         }
         self.pending = Some(q);
@@ -180,7 +184,9 @@ impl<B: CanBus> CanLink<B> {
                     bus.send(&frame).map_err(|e| transport(device, e))?;
                 }
             } else {
-                self.bus_for(frame.id()).send(&frame).map_err(|e| transport(device, e))?;
+                self.bus_for(frame.id())
+                    .send(&frame)
+                    .map_err(|e| transport(device, e))?;
             }
         }
         Ok(())
@@ -246,7 +252,9 @@ impl<B: CanBus> CanLink<B> {
                 let q = Vector6::from_column_slice(&joints);
                 // The frames carry angles only: rates by differencing.
                 let rates = match self.slave.latest {
-                    Some(prev) if now > prev.stamp.time_s => (q - prev.joints) / (now - prev.stamp.time_s),
+                    Some(prev) if now > prev.stamp.time_s => {
+                        (q - prev.joints) / (now - prev.stamp.time_s)
+                    }
                     Some(prev) => prev.rates,
                     None => Vector6::zeros(),
                 };
@@ -267,7 +275,8 @@ impl<B: CanBus> CanLink<B> {
             }
             // The controller's own frames, echoed by nobody on a real bus;
             // other controllers' commands are not ours to act on.
-            Message::Sync { .. } | Message::MasterCommand { .. } | Message::SlaveCommand { .. } => {}
+            Message::Sync { .. } | Message::MasterCommand { .. } | Message::SlaveCommand { .. } => {
+            }
         }
     }
 }

@@ -24,9 +24,9 @@ pub mod sim_nodes;
 #[cfg(feature = "socketcan")]
 pub mod socket;
 
-pub use devices::CanLink;
-pub use sim_nodes::SimCanDevices;
 pub use bus::{BusError, CanBus, Faults, Received, VirtualBus, VirtualNode};
+pub use devices::CanLink;
 pub use frame::{CanFrame, FrameError};
 pub use link::{LinkCounters, LinkEvent, LinkMonitor};
 pub use map::{Decoded, Kind, Layout, Message};
+pub use sim_nodes::SimCanDevices;

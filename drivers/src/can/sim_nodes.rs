@@ -8,7 +8,7 @@
 
 use super::bus::{CanBus, VirtualNode};
 use super::link::{LinkEvent, LinkMonitor};
-use super::map::{encode, segment, Buttons, Layout, Message, Segment};
+use super::map::{Buttons, Layout, Message, Segment, encode, segment};
 use crate::devices::{ForceTorqueSensor, MasterDevice, SlaveDevice};
 use crate::sim::SimRig;
 use nalgebra::Vector6;
@@ -27,7 +27,12 @@ pub struct SimCanDevices {
 
 impl SimCanDevices {
     /// `nodes`: one node on the single bus, or `[master bus node, slave bus node]`.
-    pub fn new(rig: SimRig, nodes: Vec<VirtualNode>, layout: Layout, leg_mid: Vector6<f64>) -> Self {
+    pub fn new(
+        rig: SimRig,
+        nodes: Vec<VirtualNode>,
+        layout: Layout,
+        leg_mid: Vector6<f64>,
+    ) -> Self {
         SimCanDevices {
             rig,
             nodes,
@@ -49,10 +54,16 @@ impl SimCanDevices {
             for m in polled.messages {
                 match m {
                     Message::MasterCommand { forces } => {
-                        let _ = self.rig.master.command_efforts(&Vector6::from_column_slice(&forces));
+                        let _ = self
+                            .rig
+                            .master
+                            .command_efforts(&Vector6::from_column_slice(&forces));
                     }
                     Message::SlaveCommand { joints, enable } if enable => {
-                        let _ = self.rig.slave.command_joints(&Vector6::from_column_slice(&joints));
+                        let _ = self
+                            .rig
+                            .slave
+                            .command_joints(&Vector6::from_column_slice(&joints));
                     }
                     _ => {}
                 }
@@ -129,8 +140,8 @@ mod tests {
     use super::super::bus::{Faults, VirtualBus};
     use super::super::devices::CanLink;
     use super::*;
-    use crate::sim::RigConfig;
     use crate::SilenceMonitor;
+    use crate::sim::RigConfig;
 
     fn rig_on(bus: &VirtualBus, layout: Layout) -> (CanLink<VirtualNode>, SimCanDevices) {
         let rig = SimRig::new(RigConfig::default());
@@ -155,10 +166,19 @@ mod tests {
                 assert!(cycle(&mut link, &mut devices).is_empty());
                 let direct = devices.rig.slave.read().unwrap();
                 let over_can = link.slave.read().unwrap();
-                assert!((direct.joints - over_can.joints).amax() < 5e-6, "{layout:?}");
-                let (d, c) = (devices.rig.sensor.read().unwrap(), link.sensor.read().unwrap());
+                assert!(
+                    (direct.joints - over_can.joints).amax() < 5e-6,
+                    "{layout:?}"
+                );
+                let (d, c) = (
+                    devices.rig.sensor.read().unwrap(),
+                    link.sensor.read().unwrap(),
+                );
                 assert!((d.force - c.force).amax() < 0.01);
-                let (d, c) = (devices.rig.master.read().unwrap(), link.master.read().unwrap());
+                let (d, c) = (
+                    devices.rig.master.read().unwrap(),
+                    link.master.read().unwrap(),
+                );
                 assert!((d.legs - c.legs).amax() < 2e-6);
             }
         }
@@ -187,7 +207,10 @@ mod tests {
         let mut missing = 0;
         for _ in 0..3 {
             let events = cycle(&mut link, &mut devices);
-            missing += events.iter().filter(|e| matches!(e, LinkEvent::Missing(crate::can::Kind::SlaveFeedback))).count();
+            missing += events
+                .iter()
+                .filter(|e| matches!(e, LinkEvent::Missing(crate::can::Kind::SlaveFeedback)))
+                .count();
             monitor.observe(Some(link.slave.read().unwrap().stamp.seq));
         }
         assert_eq!(missing, 3);
@@ -234,8 +257,18 @@ mod tests {
         let (master_bus, slave_bus) = (VirtualBus::new(1), VirtualBus::new(2));
         let rig = SimRig::new(RigConfig::default());
         let leg_mid = rig.master.arm.legs();
-        let mut link = CanLink::split(master_bus.attach(), slave_bus.attach(), Layout::Classic, leg_mid);
-        let mut devices = SimCanDevices::new(rig, vec![master_bus.attach(), slave_bus.attach()], Layout::Classic, leg_mid);
+        let mut link = CanLink::split(
+            master_bus.attach(),
+            slave_bus.attach(),
+            Layout::Classic,
+            leg_mid,
+        );
+        let mut devices = SimCanDevices::new(
+            rig,
+            vec![master_bus.attach(), slave_bus.attach()],
+            Layout::Classic,
+            leg_mid,
+        );
         master_bus.start_log("can0");
         slave_bus.start_log("can1");
         for _ in 0..10 {
@@ -243,8 +276,14 @@ mod tests {
         }
         let m = master_bus.take_log();
         let s = slave_bus.take_log();
-        assert!(m.iter().all(|e| segment(e.frame.id()) != Some(Segment::Slave)));
-        assert!(s.iter().all(|e| segment(e.frame.id()) != Some(Segment::Master)));
+        assert!(
+            m.iter()
+                .all(|e| segment(e.frame.id()) != Some(Segment::Slave))
+        );
+        assert!(
+            s.iter()
+                .all(|e| segment(e.frame.id()) != Some(Segment::Master))
+        );
         assert!(!m.is_empty() && !s.is_empty());
     }
 }

@@ -26,7 +26,11 @@ pub struct SlaveParams {
 
 impl Default for SlaveParams {
     fn default() -> Self {
-        Self { bandwidth_hz: 12.5, damping_ratio: std::f64::consts::FRAC_1_SQRT_2, inertia: [3.5, 5.0, 1.2, 0.15, 0.15, 0.05] }
+        Self {
+            bandwidth_hz: 12.5,
+            damping_ratio: std::f64::consts::FRAC_1_SQRT_2,
+            inertia: [3.5, 5.0, 1.2, 0.15, 0.15, 0.05],
+        }
     }
 }
 
@@ -43,13 +47,21 @@ pub struct SlaveArm {
 impl SlaveArm {
     /// At rest at `q`, commanded to stay there.
     pub fn at_rest(puma: Puma560, q: Joints) -> Self {
-        Self { puma, params: SlaveParams::default(), q, qd: Joints::zeros(), command: q }
+        Self {
+            puma,
+            params: SlaveParams::default(),
+            q,
+            qd: Joints::zeros(),
+            command: q,
+        }
     }
 
     /// Tool point and its linear velocity.
     pub fn tip(&self) -> (Point3<f64>, Vector3<f64>) {
         let p = Point3::from(self.puma.forward(&self.q).translation.vector);
-        let v = (self.puma.jacobian(&self.q) * self.qd).fixed_rows::<3>(0).into_owned();
+        let v = (self.puma.jacobian(&self.q) * self.qd)
+            .fixed_rows::<3>(0)
+            .into_owned();
         (p, v)
     }
 
@@ -60,7 +72,8 @@ impl SlaveArm {
         let j = self.puma.jacobian(&self.q);
         let tau = j.transpose() * Vector6::new(force.x, force.y, force.z, 0.0, 0.0, 0.0);
         for i in 0..6 {
-            let acc = wn * wn * (self.command[i] - self.q[i]) - 2.0 * z * wn * self.qd[i] + tau[i] / self.params.inertia[i];
+            let acc = wn * wn * (self.command[i] - self.q[i]) - 2.0 * z * wn * self.qd[i]
+                + tau[i] / self.params.inertia[i];
             self.qd[i] += acc * dt;
             self.q[i] += self.qd[i] * dt;
         }
@@ -118,20 +131,33 @@ impl MasterArm {
     /// At rest at home.
     pub fn at_home(platform: StewartPlatform) -> Self {
         let pose = platform.home();
-        Self { platform, params: MasterParams::default(), pose, velocity: Vector3::zeros(), angular_velocity: Vector3::zeros(), efforts: Vector6::zeros() }
+        Self {
+            platform,
+            params: MasterParams::default(),
+            pose,
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+            efforts: Vector6::zeros(),
+        }
     }
 
     /// Encoder readings of the legs.
     pub fn legs(&self) -> Vector6<f64> {
         let q = self.params.encoder_step;
-        self.platform.leg_lengths(&self.pose).map(|l| (l / q).round() * q)
+        self.platform
+            .leg_lengths(&self.pose)
+            .map(|l| (l / q).round() * q)
     }
 
     /// Advance `dt` with the hand aiming for `intent` (pose in the base frame).
     pub fn advance(&mut self, intent: &Isometry3<f64>, dt: f64) {
         let p = &self.params;
-        let w = self.platform.wrench_from_forces(&self.pose, &self.efforts.map(|e| e.clamp(-p.max_effort, p.max_effort)));
-        let hand_f = p.hand_stiffness * (intent.translation.vector - self.pose.translation.vector) - p.hand_damping * self.velocity;
+        let w = self.platform.wrench_from_forces(
+            &self.pose,
+            &self.efforts.map(|e| e.clamp(-p.max_effort, p.max_effort)),
+        );
+        let hand_f = p.hand_stiffness * (intent.translation.vector - self.pose.translation.vector)
+            - p.hand_damping * self.velocity;
         let rot_err = (intent.rotation * self.pose.rotation.inverse()).scaled_axis();
         let hand_t = p.hand_rot_stiffness * rot_err - p.hand_rot_damping * self.angular_velocity;
         let acc = (hand_f + Vector3::new(w[0], w[1], w[2])) / p.mass;

@@ -18,7 +18,11 @@ pub struct Contact {
 impl Contact {
     /// Force magnitude for penetration `depth` (>0 inside) growing at `rate`.
     pub fn push(&self, depth: f64, rate: f64) -> f64 {
-        if depth <= 0.0 { 0.0 } else { (self.stiffness * depth + self.damping * rate).max(0.0) }
+        if depth <= 0.0 {
+            0.0
+        } else {
+            (self.stiffness * depth + self.damping * rate).max(0.0)
+        }
     }
 }
 
@@ -26,11 +30,22 @@ impl Contact {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Obstacle {
     /// The half-space behind a plane through `point` with outward `normal`.
-    Plane { point: Point3<f64>, normal: Vector3<f64>, contact: Contact },
+    Plane {
+        point: Point3<f64>,
+        normal: Vector3<f64>,
+        contact: Contact,
+    },
     /// A block whose top face is at height `top`, spanning `half_size` about
     /// `centre` in x and y, with a vertical round hole of `radius` and `depth`
     /// at `centre`.
-    HoleBlock { centre: Point3<f64>, top: f64, half_size: f64, radius: f64, depth: f64, contact: Contact },
+    HoleBlock {
+        centre: Point3<f64>,
+        top: f64,
+        half_size: f64,
+        radius: f64,
+        depth: f64,
+        contact: Contact,
+    },
 }
 
 /// The tool tip: a sphere (the peg's end).
@@ -56,7 +71,10 @@ impl Environment {
 
     /// Nothing to touch.
     pub fn free() -> Self {
-        Self { obstacles: vec![], tip_radius: 0.005 }
+        Self {
+            obstacles: vec![],
+            tip_radius: 0.005,
+        }
     }
 
     /// Force on the tip at `p` moving at `v` (world axes).
@@ -65,12 +83,23 @@ impl Environment {
         let mut f = Vector3::zeros();
         for o in &self.obstacles {
             match o {
-                Obstacle::Plane { point, normal, contact } => {
+                Obstacle::Plane {
+                    point,
+                    normal,
+                    contact,
+                } => {
                     let n = normal.normalize();
                     let depth = r - (p - point).dot(&n);
                     f += n * contact.push(depth, -v.dot(&n));
                 }
-                Obstacle::HoleBlock { centre, top, half_size, radius, depth, contact } => {
+                Obstacle::HoleBlock {
+                    centre,
+                    top,
+                    half_size,
+                    radius,
+                    depth,
+                    contact,
+                } => {
                     let dx = p.x - centre.x;
                     let dy = p.y - centre.y;
                     if dx.abs() > half_size + r || dy.abs() > half_size + r {
@@ -104,7 +133,14 @@ impl Environment {
         for o in &self.obstacles {
             let surface = match o {
                 Obstacle::Plane { point, normal, .. } if normal.z > 0.99 => Some(point.z),
-                Obstacle::HoleBlock { centre, top, half_size, radius, depth, .. } => {
+                Obstacle::HoleBlock {
+                    centre,
+                    top,
+                    half_size,
+                    radius,
+                    depth,
+                    ..
+                } => {
                     let (dx, dy) = (p.x - centre.x, p.y - centre.y);
                     if dx.abs() > *half_size || dy.abs() > *half_size {
                         None
@@ -134,7 +170,10 @@ mod tests {
     #[test]
     fn plane_pushes_out_never_pulls() {
         let env = Environment::table(0.0, 1e4, 10.0);
-        assert_eq!(env.force(&Point3::new(0.0, 0.0, 0.01), &Vector3::zeros()), Vector3::zeros());
+        assert_eq!(
+            env.force(&Point3::new(0.0, 0.0, 0.01), &Vector3::zeros()),
+            Vector3::zeros()
+        );
         let f = env.force(&Point3::new(0.0, 0.0, 0.004), &Vector3::zeros());
         assert!((f.z - 10.0).abs() < 1e-9);
         // Leaving fast: damping would pull, clipped to zero.
@@ -144,20 +183,41 @@ mod tests {
 
     #[test]
     fn peg_enters_the_hole_and_meets_its_wall_and_floor() {
-        let c = Contact { stiffness: 1e4, damping: 0.0 };
+        let c = Contact {
+            stiffness: 1e4,
+            damping: 0.0,
+        };
         let env = Environment {
-            obstacles: vec![Obstacle::HoleBlock { centre: Point3::origin(), top: 0.0, half_size: 0.1, radius: 0.008, depth: 0.03, contact: c }],
+            obstacles: vec![Obstacle::HoleBlock {
+                centre: Point3::origin(),
+                top: 0.0,
+                half_size: 0.1,
+                radius: 0.008,
+                depth: 0.03,
+                contact: c,
+            }],
             tip_radius: 0.005,
         };
         // Centred and below the top face: free.
-        assert_eq!(env.force(&Point3::new(0.0, 0.0, -0.01), &Vector3::zeros()), Vector3::zeros());
+        assert_eq!(
+            env.force(&Point3::new(0.0, 0.0, -0.01), &Vector3::zeros()),
+            Vector3::zeros()
+        );
         // On the face away from the hole: pushed up.
-        assert!(env.force(&Point3::new(0.05, 0.0, 0.004), &Vector3::zeros()).z > 0.0);
+        assert!(
+            env.force(&Point3::new(0.05, 0.0, 0.004), &Vector3::zeros())
+                .z
+                > 0.0
+        );
         // Off-centre in the bore: pushed towards the axis.
         let f = env.force(&Point3::new(0.0045, 0.0, -0.01), &Vector3::zeros());
         assert!(f.x < 0.0 && f.z == 0.0);
         // At the floor: pushed up.
-        assert!(env.force(&Point3::new(0.0, 0.0, -0.026), &Vector3::zeros()).z > 0.0);
+        assert!(
+            env.force(&Point3::new(0.0, 0.0, -0.026), &Vector3::zeros())
+                .z
+                > 0.0
+        );
         assert!((env.gap_below(&Point3::new(0.0, 0.0, 0.0)).unwrap() - 0.025).abs() < 1e-12);
     }
 }

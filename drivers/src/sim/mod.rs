@@ -13,6 +13,7 @@
 pub mod arms;
 pub mod contact;
 pub mod operator;
+pub mod proximity;
 
 use kinematics::{Joints, Puma560, StewartPlatform};
 use nalgebra::{Isometry3, Vector3, Vector6};
@@ -21,12 +22,13 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use crate::devices::{
-    Buttons, DeviceError, DeviceKind, ForceTorqueSensor, MasterDevice, MasterReading, SlaveDevice, SlaveFeedback, Stamp,
-    WrenchReading,
+    Buttons, DeviceError, DeviceKind, ForceTorqueSensor, MasterDevice, MasterReading, SlaveDevice,
+    SlaveFeedback, Stamp, WrenchReading,
 };
 pub use arms::{MasterArm, MasterParams, SlaveArm, SlaveParams};
 pub use contact::{Contact, Environment, Obstacle};
 pub use operator::{OperatorIntent, OperatorScript};
+pub use proximity::SimProximity;
 
 /// Injected faults.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -49,7 +51,12 @@ pub struct SensorParams {
 
 impl Default for SensorParams {
     fn default() -> Self {
-        Self { force_noise: 0.05, torque_noise: 0.003, force_bias: 0.3, torque_bias: 0.02 }
+        Self {
+            force_noise: 0.05,
+            torque_noise: 0.003,
+            force_bias: 0.3,
+            torque_bias: 0.02,
+        }
     }
 }
 
@@ -141,17 +148,51 @@ impl SimRig {
     pub fn new(config: RigConfig) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         let bias = {
-            let nf = Normal::new(0.0, config.sensor.force_bias.max(0.0)).unwrap_or(Normal::new(0.0, 0.0).expect("zero spread"));
-            let nt = Normal::new(0.0, config.sensor.torque_bias.max(0.0)).unwrap_or(Normal::new(0.0, 0.0).expect("zero spread"));
-            Vector6::from_fn(|i, _| if i < 3 { nf.sample(&mut rng) } else { nt.sample(&mut rng) })
+            let nf = Normal::new(0.0, config.sensor.force_bias.max(0.0))
+                .unwrap_or(Normal::new(0.0, 0.0).expect("zero spread"));
+            let nt = Normal::new(0.0, config.sensor.torque_bias.max(0.0))
+                .unwrap_or(Normal::new(0.0, 0.0).expect("zero spread"));
+            Vector6::from_fn(|i, _| {
+                if i < 3 {
+                    nf.sample(&mut rng)
+                } else {
+                    nt.sample(&mut rng)
+                }
+            })
         };
         let arm = MasterArm::at_home(config.master);
         let slave = SlaveArm::at_rest(config.puma, config.slave_start);
-        let stamp = Stamp { seq: 0, time_s: 0.0 };
+        let stamp = Stamp {
+            seq: 0,
+            time_s: 0.0,
+        };
         let mut rig = Self {
-            master: SimMaster { latest: MasterReading { stamp, legs: arm.legs(), buttons: Buttons::default() }, arm },
-            slave: SimSlave { latest: SlaveFeedback { stamp, joints: slave.q, rates: slave.qd }, arm: slave },
-            sensor: SimSensor { params: config.sensor, bias, latest: WrenchReading { stamp, force: Vector3::zeros(), torque: Vector3::zeros() }, truth: Vector6::zeros() },
+            master: SimMaster {
+                latest: MasterReading {
+                    stamp,
+                    legs: arm.legs(),
+                    buttons: Buttons::default(),
+                },
+                arm,
+            },
+            slave: SimSlave {
+                latest: SlaveFeedback {
+                    stamp,
+                    joints: slave.q,
+                    rates: slave.qd,
+                },
+                arm: slave,
+            },
+            sensor: SimSensor {
+                params: config.sensor,
+                bias,
+                latest: WrenchReading {
+                    stamp,
+                    force: Vector3::zeros(),
+                    torque: Vector3::zeros(),
+                },
+                truth: Vector6::zeros(),
+            },
             environment: config.environment,
             operator: config.operator,
             faults: SimFaults::default(),
@@ -189,26 +230,57 @@ impl SimRig {
     }
 
     fn publish(&mut self, buttons: Buttons) {
-        let stamp = Stamp { seq: self.seq, time_s: self.time_s };
+        let stamp = Stamp {
+            seq: self.seq,
+            time_s: self.time_s,
+        };
         if !self.faults.master_silent {
-            self.master.latest = MasterReading { stamp, legs: self.master.arm.legs(), buttons };
+            self.master.latest = MasterReading {
+                stamp,
+                legs: self.master.arm.legs(),
+                buttons,
+            };
         }
         if !self.faults.slave_silent {
-            self.slave.latest = SlaveFeedback { stamp, joints: self.slave.arm.q, rates: self.slave.arm.qd };
+            self.slave.latest = SlaveFeedback {
+                stamp,
+                joints: self.slave.arm.q,
+                rates: self.slave.arm.qd,
+            };
         }
         // The wrench in sensor axes about the wrist centre.
         let (tip, _) = self.slave.arm.tip();
-        let frames = self.slave.arm.puma.table.frames(self.slave.arm.q.as_slice());
-        let wrist = frames.ok().and_then(|f| f.last().copied()).unwrap_or_else(Isometry3::identity);
+        let frames = self
+            .slave
+            .arm
+            .puma
+            .table
+            .frames(self.slave.arm.q.as_slice());
+        let wrist = frames
+            .ok()
+            .and_then(|f| f.last().copied())
+            .unwrap_or_else(Isometry3::identity);
         let r_inv = wrist.rotation.inverse();
         let f = self.contact_force;
-        let t = (tip - Vector3::from(wrist.translation.vector)).coords.cross(&f);
+        let t = (tip - Vector3::from(wrist.translation.vector))
+            .coords
+            .cross(&f);
         let (fs, ts) = (r_inv * f, r_inv * t);
         let truth = Vector6::new(fs.x, fs.y, fs.z, ts.x, ts.y, ts.z);
         self.sensor.truth = truth;
-        let nf = Normal::new(0.0, self.sensor.params.force_noise.max(0.0)).unwrap_or(Normal::new(0.0, 0.0).expect("zero spread"));
-        let nt = Normal::new(0.0, self.sensor.params.torque_noise.max(0.0)).unwrap_or(Normal::new(0.0, 0.0).expect("zero spread"));
-        let noisy = Vector6::from_fn(|i, _| truth[i] + self.sensor.bias[i] + if i < 3 { nf.sample(&mut self.rng) } else { nt.sample(&mut self.rng) });
+        let nf = Normal::new(0.0, self.sensor.params.force_noise.max(0.0))
+            .unwrap_or(Normal::new(0.0, 0.0).expect("zero spread"));
+        let nt = Normal::new(0.0, self.sensor.params.torque_noise.max(0.0))
+            .unwrap_or(Normal::new(0.0, 0.0).expect("zero spread"));
+        let noisy = Vector6::from_fn(|i, _| {
+            truth[i]
+                + self.sensor.bias[i]
+                + if i < 3 {
+                    nf.sample(&mut self.rng)
+                } else {
+                    nt.sample(&mut self.rng)
+                }
+        });
         if !self.faults.sensor_silent {
             self.sensor.latest = WrenchReading {
                 stamp,
@@ -226,7 +298,11 @@ impl MasterDevice for SimMaster {
 
     fn command_efforts(&mut self, efforts: &Vector6<f64>) -> Result<(), DeviceError> {
         if let Some(i) = efforts.iter().position(|e| !e.is_finite()) {
-            return Err(DeviceError::OutOfRange { device: DeviceKind::Master, what: "actuator effort", value: efforts[i] });
+            return Err(DeviceError::OutOfRange {
+                device: DeviceKind::Master,
+                what: "actuator effort",
+                value: efforts[i],
+            });
         }
         self.arm.efforts = *efforts;
         Ok(())
@@ -240,7 +316,11 @@ impl SlaveDevice for SimSlave {
 
     fn command_joints(&mut self, joints: &Vector6<f64>) -> Result<(), DeviceError> {
         if let Some(i) = joints.iter().position(|e| !e.is_finite()) {
-            return Err(DeviceError::OutOfRange { device: DeviceKind::Slave, what: "joint command", value: joints[i] });
+            return Err(DeviceError::OutOfRange {
+                device: DeviceKind::Slave,
+                what: "joint command",
+                value: joints[i],
+            });
         }
         self.arm.command = *joints;
         Ok(())
@@ -260,7 +340,10 @@ mod tests {
     #[test]
     fn same_seed_same_run_and_silence_repeats_samples() {
         let run = |seed| {
-            let mut rig = SimRig::new(RigConfig { seed, ..RigConfig::default() });
+            let mut rig = SimRig::new(RigConfig {
+                seed,
+                ..RigConfig::default()
+            });
             for _ in 0..50 {
                 rig.step();
             }
@@ -280,7 +363,10 @@ mod tests {
 
     #[test]
     fn servo_follows_a_step_with_about_12_hz_bandwidth() {
-        let mut rig = SimRig::new(RigConfig { environment: Environment::free(), ..RigConfig::default() });
+        let mut rig = SimRig::new(RigConfig {
+            environment: Environment::free(),
+            ..RigConfig::default()
+        });
         let mut cmd = rig.slave.arm.q;
         cmd[0] += 0.01;
         rig.slave.command_joints(&cmd).unwrap();
@@ -290,20 +376,37 @@ mod tests {
             rig.step();
         }
         let frac = (rig.slave.arm.q[0] - (cmd[0] - 0.01)) / 0.01;
-        let (wn, z, t) = (2.0 * std::f64::consts::PI * 12.5, std::f64::consts::FRAC_1_SQRT_2, 0.027);
+        let (wn, z, t) = (
+            2.0 * std::f64::consts::PI * 12.5,
+            std::f64::consts::FRAC_1_SQRT_2,
+            0.027,
+        );
         let wd = wn * (1.0 - z * z).sqrt();
-        let expected = 1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin());
+        let expected = 1.0
+            - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin());
         assert!((frac - expected).abs() < 0.03, "{frac} vs {expected}");
         for _ in 0..300 {
             rig.step();
         }
         assert!((rig.slave.arm.q[0] - cmd[0]).abs() < 1e-5);
-        assert!(rig.slave.command_joints(&Vector6::repeat(f64::NAN)).is_err());
+        assert!(
+            rig.slave
+                .command_joints(&Vector6::repeat(f64::NAN))
+                .is_err()
+        );
     }
 
     #[test]
     fn pressing_on_the_table_is_felt_by_the_sensor() {
-        let mut rig = SimRig::new(RigConfig { sensor: SensorParams { force_bias: 0.0, force_noise: 0.0, torque_bias: 0.0, torque_noise: 0.0 }, ..RigConfig::default() });
+        let mut rig = SimRig::new(RigConfig {
+            sensor: SensorParams {
+                force_bias: 0.0,
+                force_noise: 0.0,
+                torque_bias: 0.0,
+                torque_noise: 0.0,
+            },
+            ..RigConfig::default()
+        });
         // Command the tool 2 cm below the table top.
         let puma = rig.slave.arm.puma.clone();
         let q0 = rig.slave.arm.q;

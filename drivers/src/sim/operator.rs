@@ -14,10 +14,20 @@ pub enum OperatorScript {
     Hold,
     /// Tap: from `height` above home, dip `depth` below home, `taps` times,
     /// one every `period_s`, each dip a raised cosine lasting `dip_s`.
-    Tapping { height: f64, depth: f64, period_s: f64, dip_s: f64, taps: usize },
+    Tapping {
+        height: f64,
+        depth: f64,
+        period_s: f64,
+        dip_s: f64,
+        taps: usize,
+    },
     /// Reach from home to `to` along a minimum-jerk path in `duration_s`,
     /// starting at `start_s`, then stop and hold.
-    ReachAndStop { to: Vector3<f64>, start_s: f64, duration_s: f64 },
+    ReachAndStop {
+        to: Vector3<f64>,
+        start_s: f64,
+        duration_s: f64,
+    },
 }
 
 /// What the operator does at one instant.
@@ -31,23 +41,44 @@ pub struct OperatorIntent {
 impl OperatorScript {
     /// The intent at time `t` (s); the deadman is pressed from 20 ms on.
     pub fn intent(&self, t: f64) -> OperatorIntent {
-        let buttons = Buttons { deadman: t >= 0.02, trigger: false, reindex: false };
+        let buttons = Buttons {
+            deadman: t >= 0.02,
+            trigger: false,
+            reindex: false,
+        };
         let offset = match self {
             OperatorScript::Hold => Vector3::zeros(),
-            OperatorScript::Tapping { height, depth, period_s, dip_s, taps } => {
+            OperatorScript::Tapping {
+                height,
+                depth,
+                period_s,
+                dip_s,
+                taps,
+            } => {
                 let k = (t / period_s).floor();
                 let phase = t - k * period_s;
                 let dipping = k >= 0.0 && (k as usize) < *taps && phase < *dip_s;
-                let s = if dipping { 0.5 * (1.0 - (2.0 * PI * phase / dip_s).cos()) } else { 0.0 };
+                let s = if dipping {
+                    0.5 * (1.0 - (2.0 * PI * phase / dip_s).cos())
+                } else {
+                    0.0
+                };
                 Vector3::new(0.0, 0.0, height - s * (height + depth))
             }
-            OperatorScript::ReachAndStop { to, start_s, duration_s } => {
+            OperatorScript::ReachAndStop {
+                to,
+                start_s,
+                duration_s,
+            } => {
                 let u = ((t - start_s) / duration_s).clamp(0.0, 1.0);
                 let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
                 to * s
             }
         };
-        OperatorIntent { pose: Isometry3::translation(offset.x, offset.y, offset.z), buttons }
+        OperatorIntent {
+            pose: Isometry3::translation(offset.x, offset.y, offset.z),
+            buttons,
+        }
     }
 }
 
@@ -57,15 +88,27 @@ mod tests {
 
     #[test]
     fn reach_and_stop_ends_at_its_target() {
-        let s = OperatorScript::ReachAndStop { to: Vector3::new(0.03, 0.0, -0.02), start_s: 0.5, duration_s: 1.0 };
+        let s = OperatorScript::ReachAndStop {
+            to: Vector3::new(0.03, 0.0, -0.02),
+            start_s: 0.5,
+            duration_s: 1.0,
+        };
         assert_eq!(s.intent(0.0).pose.translation.vector, Vector3::zeros());
-        assert!((s.intent(2.0).pose.translation.vector - Vector3::new(0.03, 0.0, -0.02)).norm() < 1e-12);
+        assert!(
+            (s.intent(2.0).pose.translation.vector - Vector3::new(0.03, 0.0, -0.02)).norm() < 1e-12
+        );
         assert!(!s.intent(0.0).buttons.deadman && s.intent(0.1).buttons.deadman);
     }
 
     #[test]
     fn tapping_dips_below_home_then_returns() {
-        let s = OperatorScript::Tapping { height: 0.01, depth: 0.005, period_s: 1.0, dip_s: 0.4, taps: 2 };
+        let s = OperatorScript::Tapping {
+            height: 0.01,
+            depth: 0.005,
+            period_s: 1.0,
+            dip_s: 0.4,
+            taps: 2,
+        };
         assert!((s.intent(0.2).pose.translation.z + 0.005).abs() < 1e-12);
         assert!((s.intent(0.6).pose.translation.z - 0.01).abs() < 1e-12);
         assert!((s.intent(2.2).pose.translation.z - 0.01).abs() < 1e-12);

@@ -8,10 +8,12 @@
 //! - [`alignment`]: rotation about the vertical plus the camera's `R^-1(phi, 0, 0)`.
 //! - [`rate`]: rate-force mode (displacement -> velocity, dead band, saturation).
 //! - [`backward`]: slave wrench -> notch -> ratio split -> master axes -> actuator efforts.
+//! - [`cycle`]: one whole 1 kHz cycle of the numerical work.
 //! - [`impact`]: the minimum-expected-cost approach and the approach brake.
 
 pub mod alignment;
 pub mod backward;
+pub mod cycle;
 pub mod filters;
 pub mod forward;
 pub mod impact;
@@ -19,6 +21,7 @@ pub mod rate;
 
 pub use alignment::Alignment;
 pub use backward::{BackwardConfig, BackwardPath, ReflectionChannel, master_efforts};
+pub use cycle::{CycleError, CycleInput, CycleOutput, TeleopCycle};
 pub use filters::{BandStopDesign, Biquad, Cascade, DesignError, Filter};
 pub use forward::{ForwardConfig, ForwardPath, PoseFilter, PoseMap};
 pub use impact::{ApproachBrake, MecController, MecProblem, MecTrajectory, mec_trajectory};

@@ -1,1 +1,11 @@
-//! The teleop controller supervisor: its actions, the control loop glue, and the simulated teleoperation experiments (tapping, impact, MEC). (Being built.)
+//! The teleop controller: the simulated teleoperation experiments that
+//! reproduce the thesis's results (tapping, Figure 5.11's MEC trajectories,
+//! Figure 5.13's impacts, the notch's Bode plot), each a pure function that
+//! returns data, plus [`plots`] that writes them as PNG and JSON. The
+//! supervisor (`teleop.fsm`) will sit on [`force_reflection::TeleopCycle`].
+
+pub mod bode;
+pub mod impact;
+pub mod mec;
+pub mod plots;
+pub mod tapping;
