@@ -22,11 +22,14 @@
 pub mod bundle;
 pub mod error;
 pub mod experiment;
+pub mod figures;
 pub mod linear;
 pub mod lm;
 pub mod normalise;
+pub mod observations;
 pub mod pinhole;
 pub mod pipeline;
+pub mod procedure;
 pub mod robot;
 pub mod rq;
 pub mod sim;

@@ -18,6 +18,7 @@
 //! which is why the bundle adjustment can run in metres and pixels directly.
 
 use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
 
 /// Normal equations at a parameter vector.
 #[derive(Clone, Debug)]
@@ -69,7 +70,7 @@ impl Default for LmConfig {
 }
 
 /// Why the minimisation stopped.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub enum Termination {
     /// The cost did not change for `stall_iterations` iterations.
     Converged,
@@ -81,7 +82,7 @@ pub enum Termination {
 }
 
 /// What happened, as data.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize)]
 pub struct LmReport {
     pub termination: Termination,
     /// Iterations run (accepted and rejected steps).

@@ -1,1 +1,319 @@
-//! The calibration procedure supervisor and the `rig calibrate` command. (Being built.)
+//! The `rig calibrate` command: the cameras calibrated by the slave arm
+//! (thesis chapter 4, Figure 4.9).
+//!
+//! ```text
+//! rig calibrate --sim [--points N] [--seed S] --out cameras.toml [--report DIR]
+//! rig calibrate --observations FILE.json --out cameras.toml [--report DIR]
+//!               [--model fixed|uncorrelated|correlated] [--coherence METRES]
+//! ```
+//!
+//! - `--sim`: the simulated workcell (three cameras, a Puma 560 whose true
+//!   kinematics differ from its nominal model, the cone tool). The procedure
+//!   of Figure 4.9 runs: six manually placed points bootstrap a linear
+//!   calibration, then the arm visits `N` points (default 80, the last 27 a
+//!   10 cm cube), the tip is located in every rendered image, gated, and the
+//!   cameras re-calibrated, round after round until the focal lengths are
+//!   stable. Progress is printed to stderr, one line per round.
+//! - `--observations`: calibrate offline from recorded correspondences, the
+//!   JSON format of [`calibration::observations`] (joint angles or world
+//!   points, and the tip's pixel in every camera).
+//! - `--out`: the camera file of [`vision::camera::file`] with each camera's
+//!   10x10 parameter covariance, which `rig track --cameras` reads.
+//! - `--report`: a directory for `calibration.json` (cameras, standard
+//!   deviations, LM report, rounds) and, with `--sim`, the thesis's
+//!   experiment on the located points: `table_4_1.md`, `experiment.json`,
+//!   `figure_4_11.png`, `figure_4_14.png`, `figure_4_14_vectors.png`.
+//! - `--model`: the world-point error model (default correlated, coherence
+//!   `--coherence`, default 0.5 m).
+
+use calibration::experiment;
+use calibration::observations::ObservationsFile;
+use calibration::pipeline::{Calibration, calibrate};
+use calibration::procedure::{ProcedureConfig, RoundReport, run_simulated};
+use calibration::sim::{SimConfig, SimScene};
+use calibration::{LmConfig, WorldPointModel};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use vision::camera::{CameraEntry, CameraFile};
+
+/// Command-line arguments of `rig calibrate`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct CalibrateArgs {
+    /// Calibrate the simulated workcell.
+    #[arg(long, conflicts_with = "observations")]
+    pub sim: bool,
+    /// Number of calibration points the arm visits (simulation).
+    #[arg(long, default_value_t = 80)]
+    pub points: usize,
+    /// Seed of the simulated workcell.
+    #[arg(long, default_value_t = 4)]
+    pub seed: u64,
+    /// Recorded observations (JSON) to calibrate from.
+    #[arg(long, value_name = "FILE.json")]
+    pub observations: Option<PathBuf>,
+    /// World-point error model: fixed, uncorrelated or correlated.
+    #[arg(long, default_value = "correlated")]
+    pub model: String,
+    /// Coherence length of the correlated model, metres.
+    #[arg(long, default_value_t = 0.5)]
+    pub coherence: f64,
+    /// The camera file to write.
+    #[arg(long, value_name = "cameras.toml")]
+    pub out: PathBuf,
+    /// Directory for the report files.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+}
+
+/// One camera's result.
+#[derive(Clone, Debug, Serialize)]
+pub struct CameraSummary {
+    pub name: String,
+    /// `[fx, fy, u0, v0]`.
+    pub intrinsics: [f64; 4],
+    /// Their standard deviations.
+    pub sigma: [f64; 4],
+}
+
+/// What `rig calibrate` did.
+#[derive(Clone, Debug, Serialize)]
+pub struct CalibrationSummary {
+    pub model: String,
+    pub cameras: Vec<CameraSummary>,
+    pub points: usize,
+    pub observations: usize,
+    pub rms_reprojection: f64,
+    pub lm_iterations: usize,
+    pub termination: String,
+    /// Rounds of the procedure (simulation only).
+    pub rounds: Vec<RoundReport>,
+    /// Whether the procedure reached a stable calibration (simulation only).
+    pub stable: Option<bool>,
+    pub camera_file: PathBuf,
+    pub report_files: Vec<PathBuf>,
+}
+
+impl std::fmt::Display for CalibrationSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "calibrated {} cameras from {} points ({} observations), {} model: RMS reprojection {:.3} px, {} LM iterations ({})",
+            self.cameras.len(),
+            self.points,
+            self.observations,
+            self.model,
+            self.rms_reprojection,
+            self.lm_iterations,
+            self.termination
+        )?;
+        for c in &self.cameras {
+            writeln!(
+                f,
+                "  {}: fx {:.1} +/- {:.1}  fy {:.1} +/- {:.1}  u0 {:.1} +/- {:.1}  v0 {:.1} +/- {:.1}",
+                c.name,
+                c.intrinsics[0],
+                c.sigma[0],
+                c.intrinsics[1],
+                c.sigma[1],
+                c.intrinsics[2],
+                c.sigma[2],
+                c.intrinsics[3],
+                c.sigma[3]
+            )?;
+        }
+        write!(f, "camera file: {}", self.camera_file.display())
+    }
+}
+
+/// Parse `--model`.
+pub fn parse_model(name: &str, coherence: f64) -> Result<WorldPointModel, String> {
+    match name {
+        "fixed" => Ok(WorldPointModel::Fixed),
+        "uncorrelated" => Ok(WorldPointModel::Uncorrelated),
+        "correlated" if coherence > 0.0 && coherence.is_finite() => {
+            Ok(WorldPointModel::Correlated {
+                coherence_length: coherence,
+            })
+        }
+        "correlated" => Err(format!(
+            "--coherence must be a positive length in metres, got {coherence}"
+        )),
+        other => Err(format!(
+            "unknown --model `{other}`: expected fixed, uncorrelated or correlated"
+        )),
+    }
+}
+
+fn camera_file(cal: &Calibration, sizes: &[(String, u32, u32)]) -> CameraFile {
+    let camera = cal
+        .bundle
+        .cameras
+        .iter()
+        .zip(&cal.bundle.camera_covariances)
+        .zip(sizes)
+        .map(|((c, cov), (name, w, h))| {
+            CameraEntry::new(name.clone(), *w, *h, &vision::Camera::from_params(c))
+                .with_covariance(cov)
+        })
+        .collect();
+    CameraFile { camera }
+}
+
+fn summarise(
+    cal: &Calibration,
+    names: &[(String, u32, u32)],
+    model: WorldPointModel,
+    out: &Path,
+) -> CalibrationSummary {
+    let b = &cal.bundle;
+    CalibrationSummary {
+        model: model.name().into(),
+        cameras: b
+            .cameras
+            .iter()
+            .enumerate()
+            .map(|(j, c)| CameraSummary {
+                name: names
+                    .get(j)
+                    .map(|n| n.0.clone())
+                    .unwrap_or_else(|| format!("cam{j}")),
+                intrinsics: [c[0], c[1], c[2], c[3]],
+                sigma: std::array::from_fn(|k| b.camera_sigma(j, k)),
+            })
+            .collect(),
+        points: b.points.len(),
+        observations: 0,
+        rms_reprojection: b.rms_reprojection,
+        lm_iterations: b.report.iterations,
+        termination: format!("{:?}", b.report.termination),
+        rounds: Vec::new(),
+        stable: None,
+        camera_file: out.to_path_buf(),
+        report_files: Vec::new(),
+    }
+}
+
+#[derive(Serialize)]
+struct CalibrationJson<'a> {
+    summary: &'a CalibrationSummary,
+    lm: &'a calibration::LmReport,
+}
+
+/// Run `rig calibrate`.
+pub fn run(args: &CalibrateArgs) -> Result<CalibrationSummary, String> {
+    let model = parse_model(&args.model, args.coherence)?;
+    let lm = LmConfig::default();
+    let (cal, sizes, observations, rounds, stable, scene) = if args.sim {
+        if args.points < 6 {
+            return Err(format!("--points must be at least 6, got {}", args.points));
+        }
+        let config = SimConfig {
+            seed: args.seed,
+            points: args.points,
+            cube_points: (args.points / 3).min(27),
+            ..SimConfig::default()
+        };
+        let scene = SimScene::thesis(config);
+        let procedure = ProcedureConfig {
+            model,
+            lm,
+            seed: args.seed,
+            ..ProcedureConfig::default()
+        };
+        let result = run_simulated(&scene, &procedure, |r| {
+            eprintln!(
+                "round {}: {} of {} tips accepted ({} gated out, {} not found); fx {:?}; RMS {:.3} px",
+                r.round,
+                r.accepted,
+                r.attempted,
+                r.gated_out,
+                r.failed,
+                r.focal.iter().map(|f| f[0].round()).collect::<Vec<_>>(),
+                r.rms_reprojection
+            )
+        })
+        .map_err(|e| e.to_string())?;
+        let sizes: Vec<(String, u32, u32)> = scene
+            .cameras
+            .iter()
+            .enumerate()
+            .map(|(j, c)| (format!("cam{j}"), c.width, c.height))
+            .collect();
+        let n_obs = result.data.observations.len();
+        (
+            result.calibration,
+            sizes,
+            n_obs,
+            result.rounds,
+            Some(result.stable),
+            Some((scene, result.data)),
+        )
+    } else {
+        let path = args
+            .observations
+            .as_ref()
+            .ok_or("give --sim or --observations FILE.json")?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let file =
+            ObservationsFile::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let data = file
+            .to_data()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let cal = calibrate(&data, model, &lm).map_err(|e| e.to_string())?;
+        let sizes = file
+            .cameras
+            .iter()
+            .map(|c| (c.name.clone(), c.width, c.height))
+            .collect();
+        (cal, sizes, data.observations.len(), Vec::new(), None, None)
+    };
+    camera_file(&cal, &sizes)
+        .save(&args.out)
+        .map_err(|e| e.to_string())?;
+    let mut summary = summarise(&cal, &sizes, model, &args.out);
+    summary.observations = observations;
+    summary.rounds = rounds;
+    summary.stable = stable;
+    if let Some(dir) = &args.report {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        if let Some((scene, data)) = &scene {
+            let counts: Vec<usize> = (10..=scene.points.len()).step_by(5).collect();
+            let rep = experiment::run(scene, &data.observations, &counts, 0, &lm)
+                .map_err(|e| e.to_string())?;
+            summary.report_files = calibration::figures::write_experiment(dir, &rep)?;
+        }
+        let json = dir.join("calibration.json");
+        summary.report_files.push(json.clone());
+        let text = serde_json::to_string_pretty(&CalibrationJson {
+            summary: &summary,
+            lm: &cal.bundle.report,
+        })
+        .map_err(|e| e.to_string())?;
+        std::fs::write(&json, text).map_err(|e| format!("cannot write {}: {e}", json.display()))?;
+    }
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn model_names_parse_and_bad_ones_are_explained() {
+        assert_eq!(parse_model("fixed", 0.5), Ok(WorldPointModel::Fixed));
+        assert_eq!(
+            parse_model("correlated", 0.3),
+            Ok(WorldPointModel::Correlated {
+                coherence_length: 0.3
+            })
+        );
+        assert!(
+            parse_model("correlated", -1.0)
+                .unwrap_err()
+                .contains("--coherence")
+        );
+        assert!(parse_model("fancy", 0.5).unwrap_err().contains("fancy"));
+    }
+}
