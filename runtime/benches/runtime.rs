@@ -27,6 +27,9 @@ fn us(ns: u64) -> f64 {
 }
 
 fn percentiles(name: &str, h: &Histogram<u64>) {
+    if h.is_empty() {
+        return; // filtered out of this run
+    }
     figure(format!(
         "{name:<40} n={:>8}  p50={:>8.1} us  p99={:>8.1} us  max={:>9.1} us",
         h.len(),
@@ -47,33 +50,42 @@ fn wait_until(f: impl Fn() -> bool) {
     }
 }
 
-/// One event at a time to a receive-blocked process: the wake-up latency.
+/// One event at a time to a receive-blocked process: the wake-up latency,
+/// with normal scheduling and with the receiver at SCHED_FIFO (if permitted).
 fn post_to_dispatch(c: &mut Criterion) {
-    let probe = Probe::default();
-    let mut threads = Threads::new();
-    let a = threads
-        .spawn(Process::<Demo>::new("latency", Demo::new(probe.clone()), 0))
-        .expect("spawn");
-    let mut group = c.benchmark_group("latency");
-    group.sample_size(20);
-    group.bench_function("post_to_dispatch (paced, receiver blocked)", |b| {
-        b.iter_custom(|iters| {
-            let start = Instant::now();
-            for _ in 0..iters {
-                let before = probe.events();
-                a.post(DemoEvent::Tick, 0).expect("room");
-                wait_until(|| probe.events() > before);
-                // Let the receiver block again before the next post.
-                std::thread::sleep(Duration::from_micros(50));
-            }
-            start.elapsed()
-        })
-    });
-    percentiles(
-        "post-to-dispatch (receiver blocked)",
-        &a.metrics().queue_latency,
-    );
-    threads.shutdown(StopMode::Drain);
+    for (label, rt) in [
+        ("post_to_dispatch (paced, receiver blocked)", false),
+        ("post_to_dispatch (paced, receiver SCHED_FIFO)", true),
+    ] {
+        let probe = Probe::default();
+        let mut threads = Threads::new();
+        let mut process = Process::<Demo>::new("latency", Demo::new(probe.clone()), 0);
+        if rt {
+            process = process.realtime(RealTime {
+                priority: 50,
+                lock_memory: false,
+            });
+        }
+        let a = threads.spawn(process).expect("spawn");
+        let mut group = c.benchmark_group("latency");
+        group.sample_size(20);
+        group.bench_function(label, |b| {
+            b.iter_custom(|iters| {
+                let start = Instant::now();
+                for _ in 0..iters {
+                    let before = probe.events();
+                    a.post(DemoEvent::Tick, 0).expect("room");
+                    wait_until(|| probe.events() > before);
+                    // Let the receiver block again before the next post.
+                    std::thread::sleep(Duration::from_micros(50));
+                }
+                start.elapsed()
+            })
+        });
+        group.finish();
+        percentiles(label, &a.metrics().queue_latency);
+        threads.shutdown(StopMode::Drain);
+    }
 }
 
 /// Back-to-back posts through one process.
@@ -177,10 +189,12 @@ fn timer_lateness(c: &mut Criterion) {
         });
         let m = a.metrics();
         percentiles(label, &m.timer_lateness);
-        figure(format!(
-            "{:<40} misses={} skipped={} of {} ticks",
-            "", m.timers[0].misses, m.timers[0].skipped, m.timers[0].fired
-        ));
+        if m.timers[0].fired > 10 {
+            figure(format!(
+                "{:<40} misses={} skipped={} of {} ticks",
+                "", m.timers[0].misses, m.timers[0].skipped, m.timers[0].fired
+            ));
+        }
         threads.shutdown(StopMode::Drain);
     }
 }

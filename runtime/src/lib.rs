@@ -10,7 +10,7 @@
 //! | process + channel                 | [`Process`]: machine + actions + bounded mailbox |
 //! | `MsgSend` / `MsgReceive` / `MsgReply` | [`Address::send`] / mailbox / `Reply-Ok`, `Reply-Error` |
 //! | pulse, proxy                      | [`Address::post`], [`Timer`] ticks               |
-//! | shared memory                     | [`board`]: one writer, many readers              |
+//! | shared memory                     | [`board()`]: one writer, many readers              |
 //! | one process per supervisor        | [`Threads`]: one OS thread per process           |
 //! | (none)                            | [`Sim`]: deterministic scheduler, virtual clock  |
 //!
@@ -37,7 +37,7 @@
 //!   event takes them, or the process faults and its supervisor is told
 //!   ([`Notice`]); other processes carry on. Shutdown ([`StopMode`]) drains
 //!   or refuses, and reports, every queued event.
-//! - [`board`]s share latest values (poses, forces, images) between
+//! - [`board()`]s share latest values (poses, forces, images) between
 //!   processes: one writer, lock-free readers, never a torn value (arc-swap).
 //! - Every dispatched step can be traced ([`Tracer`], [`TraceRecord`]: the
 //!   `fsm sim --json` record plus time, process and latency) to a ring and a

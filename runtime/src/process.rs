@@ -5,7 +5,7 @@
 //! [`crate::Sim`]) takes it and gives back its [`Address`]. The executor only
 //! decides *when* the process runs; *what* a run does (take a tick or a
 //! message, dispatch it under supervision, trace, measure, answer) is
-//! [`Core`], identical for both, so both give the same results for the same
+//! `Core`, identical for both, so both give the same results for the same
 //! inputs.
 
 use std::sync::Arc;

@@ -3,7 +3,7 @@
 //!
 //! The inputs of a run are the records with `chain == 0`: the start, each
 //! event taken from the mailbox, each timer tick and miss event. Replay
-//! dispatches them in order (through the same supervised [`deliver`] as a
+//! dispatches them in order (through the same supervised `deliver` as a
 //! live process, so a panicking action panics again and the exception event
 //! follows as it did), re-records every step and compares the two traces
 //! record by record, ignoring only `latency`. The log must be complete from

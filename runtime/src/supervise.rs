@@ -14,7 +14,7 @@
 //!   supervisor gets [`Notice::Faulted`]. Other processes never notice: each
 //!   runs on its own thread or is skipped by the scheduler.
 //!
-//! [`deliver`] is shared by the processes and by replay, so a replay meets a
+//! `deliver` is shared by the processes and by replay, so a replay meets a
 //! panic exactly as the original run did.
 
 use std::any::Any;

@@ -34,8 +34,8 @@ fn a_busy_thread_fills_its_mailbox_and_senders_get_full() {
     let a = threads
         .spawn(Process::<Demo>::new("a", Demo::default(), 0).capacity(2))
         .expect("spawn");
-    // Keep the process busy for 100 ms, then fill the mailbox.
-    let mut busy = a.request(DemoEvent::Work, 100_000).expect("queued");
+    // Keep the process busy for 300 ms, then fill the mailbox.
+    let mut busy = a.request(DemoEvent::Work, 300_000).expect("queued");
     let start = std::time::Instant::now();
     while a.queue_len() > 0 && start.elapsed() < Duration::from_secs(5) {
         std::thread::yield_now();
@@ -101,7 +101,7 @@ fn threads_shutdown_refuses_what_a_busy_process_has_queued() {
     let a = threads
         .spawn(Process::<Demo>::new("a", Demo::default(), 0))
         .expect("spawn");
-    let _busy = a.request(DemoEvent::Work, 50_000).expect("queued");
+    let _busy = a.request(DemoEvent::Work, 300_000).expect("queued");
     while a.queue_len() > 0 {
         std::thread::yield_now();
     }

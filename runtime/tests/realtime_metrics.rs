@@ -47,8 +47,8 @@ fn metrics_count_queueing_dispatch_and_depth() {
     let a = threads
         .spawn(Process::<Demo>::new("a", Demo::default(), 0))
         .expect("spawn");
-    // Queue 20 events behind a 5 ms busy event so depths and waits are seen.
-    let busy = a.request(DemoEvent::Work, 5_000).expect("room");
+    // Queue 20 events behind a 50 ms busy event so depths and waits are seen.
+    let busy = a.request(DemoEvent::Work, 50_000).expect("room");
     for _ in 0..20 {
         a.post(DemoEvent::Tick, 0).expect("room");
     }

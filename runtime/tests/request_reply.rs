@@ -56,14 +56,14 @@ fn unhandled_and_unanswered_events_are_error_values() {
 fn a_slow_reply_times_out_and_the_process_carries_on() {
     let mut threads = Threads::new();
     let a = threads.spawn(demo("a")).expect("spawn");
-    // Work for 200 ms, wait 10 ms.
+    // Work for 300 ms, wait 10 ms.
     let started = std::time::Instant::now();
-    let answer = a.send(DemoEvent::Work, 200_000, Duration::from_millis(10));
+    let answer = a.send(DemoEvent::Work, 300_000, Duration::from_millis(10));
     assert!(
         matches!(answer, Err(SendError::Timeout { after, .. }) if after == Duration::from_millis(10)),
         "{answer:?}"
     );
-    assert!(started.elapsed() < Duration::from_millis(190));
+    assert!(started.elapsed() < Duration::from_millis(250));
     // The late reply is dropped; the next request is answered normally.
     assert_eq!(a.send(DemoEvent::Get, 0, T), Ok(Reply::Ok));
 }
