@@ -41,7 +41,7 @@ impl SimProximity {
 
     /// This cycle's estimate for the true gap `gap`.
     pub fn measure(&mut self, gap: f64) -> f64 {
-        if self.cycle % self.cycles_per_frame == 0 {
+        if self.cycle.is_multiple_of(self.cycles_per_frame) {
             self.held = gap + self.bias + self.noise.sample(&mut self.rng);
         }
         self.cycle += 1;
