@@ -1,1 +1,282 @@
-//! The visual tracker supervisor and the offline `rig track` command. (Being built.)
+//! The visual tracker: the offline `rig track` command.
+//!
+//! ```text
+//! rig track --model FILE.cao [--model FILE.cao ...] --cameras FILE.toml --images DIR
+//!           [--init "tx ty tz qx qy qz qw" ...] --out FILE.tum [--report FILE.json]
+//! ```
+//!
+//! - `--model`: ViSP `.cao` models, one per tracked object (e.g. the peg and
+//!   the hole), tracked together; each object's faces hide the others'
+//!   control points.
+//! - `--cameras`: the camera file of [`vision::camera::file`] (one
+//!   `[[camera]]` table per camera; fx, fy, u0, v0, angle-axis world→camera
+//!   rotation, world origin in the camera frame).
+//! - `--images`: with one camera, the PNG/PGM images in `DIR` sorted by file
+//!   name; with several, `DIR/cam0`, `DIR/cam1`, ... (in camera-file order),
+//!   each sorted by name, the k-th file of every folder forming frame set k.
+//!   All folders must hold the same number of images.
+//! - `--init`: the initial object→world pose of each model, in model order,
+//!   as `tx ty tz qx qy qz qw` (metres, unit quaternion). A model without one
+//!   starts at the world origin with identity rotation.
+//! - `--out`: the trajectory in TUM format, one line per frame:
+//!   `t tx ty tz qx qy qz qw`, `t` the frame index, the pose of the first
+//!   object in the world frame; with several models each further object adds
+//!   seven columns `tx ty tz qx qy qz qw` to the line (a `#` header names the
+//!   columns). The pose written is the tracker's iterated pose.
+//! - `--report`: JSON with one entry per frame ([`tracking::report::FrameReport`]:
+//!   stage timings in microseconds, per object and iteration the counts of
+//!   visible control points, found edges, line and pose inliers, residuals).
+//!
+//! [`run`] returns a [`TrackSummary`]; the binary prints it.
+
+use clap::Args;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use tracking::edge_search::GrayView;
+use tracking::report::FrameReport;
+use tracking::tracker::{Tracker, TrackerConfig};
+use vision::camera::CameraFile;
+use vision::source::FrameSource;
+use vision::source::sequence::ImageSequence;
+
+/// Arguments of `rig track`.
+#[derive(Args, Clone, Debug, PartialEq)]
+pub struct TrackArgs {
+    /// A ViSP `.cao` model to track (repeat for several objects).
+    #[arg(long = "model", value_name = "FILE.cao", required = true)]
+    pub models: Vec<PathBuf>,
+    /// The calibrated cameras (TOML camera file).
+    #[arg(long, value_name = "FILE.toml")]
+    pub cameras: PathBuf,
+    /// The images: files in DIR (one camera) or DIR/cam0, DIR/cam1, ...
+    #[arg(long, value_name = "DIR")]
+    pub images: PathBuf,
+    /// Initial pose "tx ty tz qx qy qz qw" of each model, in model order.
+    #[arg(long = "init", value_name = "POSE")]
+    pub init: Vec<String>,
+    /// Output trajectory (TUM format).
+    #[arg(long, value_name = "FILE.tum")]
+    pub out: PathBuf,
+    /// Optional per-frame report (JSON).
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    /// Control-point spacing along model edges, metres.
+    #[arg(long, default_value_t = 0.01)]
+    pub spacing: f64,
+    /// Frame rate of the sequence, frames per second (sets the filter's time step).
+    #[arg(long, default_value_t = 25.0)]
+    pub fps: f64,
+}
+
+/// What a `rig track` run did.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrackSummary {
+    /// Frame sets processed.
+    pub frames: usize,
+    /// Cameras used.
+    pub cameras: usize,
+    /// Per object: its model file and the number of frames it was tracked in.
+    pub objects: Vec<ObjectSummary>,
+    /// Mean cycle time, milliseconds.
+    pub mean_ms: f64,
+    /// Median cycle time, milliseconds.
+    pub median_ms: f64,
+    /// Longest cycle, milliseconds.
+    pub max_ms: f64,
+}
+
+/// One object of a [`TrackSummary`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ObjectSummary {
+    /// The model file.
+    pub model: String,
+    /// Frames in which the object was tracked (not coasting on the prediction).
+    pub tracked_frames: usize,
+    /// Final pose `[tx ty tz qx qy qz qw]`.
+    pub final_pose: [f64; 7],
+}
+
+impl std::fmt::Display for TrackSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "tracked {} frames from {} camera(s): {:.3} ms mean, {:.3} ms median, {:.3} ms max per frame",
+            self.frames, self.cameras, self.mean_ms, self.median_ms, self.max_ms
+        )?;
+        for o in &self.objects {
+            writeln!(
+                f,
+                "  {}: tracked in {}/{} frames",
+                o.model, o.tracked_frames, self.frames
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Parse `"tx ty tz qx qy qz qw"` into a pose; the quaternion is normalised.
+pub fn parse_pose(text: &str) -> Result<Isometry3<f64>, String> {
+    let values: Vec<f64> = text
+        .split(|c: char| c.is_whitespace() || c == ',')
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            s.parse::<f64>()
+                .map_err(|_| format!("pose {text:?}: {s:?} is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    if values.len() != 7 {
+        return Err(format!(
+            "pose {text:?}: expected 7 numbers \"tx ty tz qx qy qz qw\", got {}",
+            values.len()
+        ));
+    }
+    let q = Quaternion::new(values[6], values[3], values[4], values[5]);
+    if values.iter().any(|v| !v.is_finite()) || q.norm() <= 1e-9 {
+        return Err(format!(
+            "pose {text:?}: the quaternion must be finite and non-zero"
+        ));
+    }
+    Ok(Isometry3::from_parts(
+        Translation3::new(values[0], values[1], values[2]),
+        UnitQuaternion::from_quaternion(q),
+    ))
+}
+
+/// The TUM text of a run: header plus one line per frame.
+pub fn tum_text(models: &[PathBuf], frames: &[FrameReport]) -> String {
+    let mut s = String::from("# t tx ty tz qx qy qz qw");
+    for m in models.iter().skip(1) {
+        let _ = write!(s, " | {}: tx ty tz qx qy qz qw", m.display());
+    }
+    let _ = writeln!(
+        s,
+        "\n# object->world poses; t = frame index; first object: {}",
+        models
+            .first()
+            .map(|m| m.display().to_string())
+            .unwrap_or_default()
+    );
+    for f in frames {
+        let _ = write!(s, "{}", f.frame);
+        for o in &f.objects {
+            for v in o.pose {
+                let _ = write!(s, " {v:.9}");
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Run `rig track` (module docs).
+pub fn run(args: &TrackArgs) -> Result<TrackSummary, String> {
+    let camera_file = CameraFile::load(&args.cameras)
+        .map_err(|e| format!("camera file {}: {e}", args.cameras.display()))?;
+    let cameras = camera_file.cameras();
+    if cameras.is_empty() {
+        return Err(format!(
+            "camera file {} lists no camera",
+            args.cameras.display()
+        ));
+    }
+    if args.init.len() > args.models.len() {
+        return Err(format!(
+            "{} --init poses given for {} models",
+            args.init.len(),
+            args.models.len()
+        ));
+    }
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !positive(args.fps) || !positive(args.spacing) {
+        return Err("--fps and --spacing must be positive".into());
+    }
+    let config = TrackerConfig {
+        spacing: args.spacing,
+        frame_interval: 1.0 / args.fps,
+        ..TrackerConfig::default()
+    };
+    let mut tracker = Tracker::new(cameras.clone(), config);
+    for (i, path) in args.models.iter().enumerate() {
+        let model = vision::cao::load(path).map_err(|e| e.to_string())?;
+        let pose = match args.init.get(i) {
+            Some(text) => parse_pose(text)?,
+            None => Isometry3::identity(),
+        };
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        tracker.add_object(name.unwrap_or_else(|| format!("object{i}")), model, pose);
+    }
+    let mut sequence = ImageSequence::open(&args.images)
+        .map_err(|e| e.to_string())?
+        .with_frame_rate(args.fps);
+    if sequence.camera_count() != cameras.len() {
+        return Err(format!(
+            "{} holds images for {} camera(s) but {} lists {}",
+            args.images.display(),
+            sequence.camera_count(),
+            args.cameras.display(),
+            cameras.len()
+        ));
+    }
+    let mut reports = Vec::with_capacity(sequence.len());
+    while let Some(set) = sequence.next_frame().map_err(|e| e.to_string())? {
+        let views: Vec<GrayView<'_>> = set
+            .images
+            .iter()
+            .map(|i| GrayView {
+                width: i.width() as usize,
+                height: i.height() as usize,
+                data: i.as_raw(),
+            })
+            .collect();
+        let report = tracker
+            .track(&views)
+            .map_err(|e| format!("frame {}: {e}", set.seq))?;
+        reports.push(report);
+    }
+    std::fs::write(&args.out, tum_text(&args.models, &reports))
+        .map_err(|e| format!("cannot write {}: {e}", args.out.display()))?;
+    if let Some(path) = &args.report {
+        let json = serde_json::to_string_pretty(&reports)
+            .map_err(|e| format!("cannot encode the report: {e}"))?;
+        std::fs::write(path, json).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(summarise(&args.models, cameras.len(), &reports))
+}
+
+fn summarise(models: &[PathBuf], cameras: usize, reports: &[FrameReport]) -> TrackSummary {
+    let mut ms: Vec<f64> = reports.iter().map(|r| r.times.total_us / 1000.0).collect();
+    let mean_ms = if ms.is_empty() {
+        0.0
+    } else {
+        ms.iter().sum::<f64>() / ms.len() as f64
+    };
+    ms.sort_by(f64::total_cmp);
+    let objects = models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| ObjectSummary {
+            model: m.display().to_string(),
+            tracked_frames: reports
+                .iter()
+                .filter(|r| r.objects.get(i).is_some_and(|o| o.tracked))
+                .count(),
+            final_pose: reports
+                .last()
+                .and_then(|r| r.objects.get(i))
+                .map_or([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], |o| o.pose),
+        })
+        .collect();
+    TrackSummary {
+        frames: reports.len(),
+        cameras,
+        objects,
+        mean_ms,
+        median_ms: ms.get(ms.len() / 2).copied().unwrap_or(0.0),
+        max_ms: ms.last().copied().unwrap_or(0.0),
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -334,3 +334,41 @@ mod tests {
         assert!(GrayView::new(3, 3, &data).is_none());
     }
 }
+
+#[cfg(test)]
+mod proptests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// A straight anti-aliased step edge at any angle and sub-pixel
+        /// offset is found within a fifth of a pixel along the normal.
+        #[test]
+        fn straight_edges_are_located(angle in 0.0f64..std::f64::consts::TAU, offset in -6.0f64..6.0) {
+            let (w, h) = (64usize, 64usize);
+            let normal = Vector2::new(angle.cos(), angle.sin());
+            let centre = Point2::new(32.0, 32.0);
+            let edge_at = centre + normal * offset;
+            // 4x4 supersampled coverage of the half-plane beyond the edge.
+            let mut data = vec![0u8; w * h];
+            for j in 0..h {
+                for i in 0..w {
+                    let mut cover = 0.0;
+                    for sj in 0..4 {
+                        for si in 0..4 {
+                            let p = Point2::new(i as f64 - 0.375 + 0.25 * si as f64, j as f64 - 0.375 + 0.25 * sj as f64);
+                            if normal.dot(&(p - edge_at)) > 0.0 {
+                                cover += 1.0 / 16.0;
+                            }
+                        }
+                    }
+                    data[j * w + i] = (50.0 + 150.0 * cover) as u8;
+                }
+            }
+            let img = GrayView::new(w, h, &data).unwrap();
+            let probe = EdgeProbe { point: centre, normal, radius: 10.0, polarity: 1 };
+            let hit = search(&img, &probe, &SearchConfig::default()).unwrap();
+            prop_assert!((hit.distance - offset).abs() < 0.2, "distance {} offset {}", hit.distance, offset);
+        }
+    }
+}

@@ -682,3 +682,116 @@ fn rms(values: impl Iterator<Item = f64>) -> f64 {
     }
     if n == 0 { 0.0 } else { (s / n as f64).sqrt() }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::{Point3, Vector3};
+
+    fn camera() -> Camera {
+        Camera::look_at(
+            &Point3::new(1.2, 0.4, 0.5),
+            &Point3::origin(),
+            &Vector3::z(),
+            900.0,
+            950.0,
+            320.0,
+            240.0,
+        )
+        .unwrap()
+    }
+
+    /// The measurement row `a = n̂ᵀ J` against central differences of the
+    /// perpendicular image distance under the pose increment.
+    #[test]
+    fn measurement_row_matches_finite_differences() {
+        let model = ObjectModel::cuboid(Vector3::new(0.1, 0.06, 0.04));
+        let points = model.control_points(&Spacing::Model(0.03), &Placement::default());
+        let pose = Isometry3::new(
+            Vector3::new(0.02, -0.01, 0.03),
+            Vector3::new(0.3, -0.4, 0.2),
+        );
+        let cam = camera();
+        let h = 1e-6;
+        for cp in points.iter().step_by(5) {
+            let pp = project_control_point(&cam, &model, &pose, cp).unwrap();
+            let a = pp.jacobian.transpose() * pp.normal;
+            for k in 0..6 {
+                let mut d = Vector6::zeros();
+                d[k] = h;
+                let plus = cam
+                    .project(&(apply_pose_increment(&pose, &d) * cp.position))
+                    .unwrap();
+                let minus = cam
+                    .project(&(apply_pose_increment(&pose, &(-d)) * cp.position))
+                    .unwrap();
+                let numeric = pp.normal.dot(&(plus - minus)) / (2.0 * h);
+                assert_relative_eq!(a[k], numeric, epsilon = 1e-3, max_relative = 1e-5);
+            }
+        }
+    }
+
+    #[test]
+    fn edge_normal_is_perpendicular_to_projected_edge() {
+        let model = ObjectModel::cuboid(Vector3::new(0.1, 0.06, 0.04));
+        let points = model.control_points(&Spacing::Model(0.05), &Placement::default());
+        let pose = Isometry3::new(Vector3::zeros(), Vector3::new(0.1, 0.2, -0.3));
+        let cam = camera();
+        for cp in &points {
+            let pp = project_control_point(&cam, &model, &pose, cp).unwrap();
+            let (a, b) = model.edge_points(cp.edge);
+            let (pa, pb) = (
+                cam.project(&(pose * a)).unwrap(),
+                cam.project(&(pose * b)).unwrap(),
+            );
+            let along = (pb - pa).normalize();
+            assert_relative_eq!(pp.normal.dot(&along), 0.0, epsilon = 1e-9);
+            assert_relative_eq!(pp.normal.norm(), 1.0, epsilon = 1e-12);
+        }
+    }
+
+    #[test]
+    fn wrong_image_count_is_an_error() {
+        let mut t = Tracker::new(vec![camera(), camera()], TrackerConfig::default());
+        let data = vec![0u8; 4];
+        let img = GrayView::new(2, 2, &data).unwrap();
+        assert_eq!(
+            t.track(&[img]),
+            Err(TrackError::ImageCount {
+                cameras: 2,
+                images: 1
+            })
+        );
+        assert!(
+            TrackError::ImageCount {
+                cameras: 2,
+                images: 1
+            }
+            .to_string()
+            .contains("1 images")
+        );
+    }
+
+    #[test]
+    fn blank_frames_leave_the_object_on_its_prediction() {
+        let mut t = Tracker::new(vec![camera()], TrackerConfig::default());
+        let pose = Isometry3::identity();
+        t.add_object(
+            "box",
+            ObjectModel::cuboid(Vector3::new(0.1, 0.06, 0.04)),
+            pose,
+        );
+        let data = vec![90u8; 640 * 480];
+        let img = GrayView::new(640, 480, &data).unwrap();
+        let r = t.track(&[img]).unwrap();
+        assert!(!r.objects[0].tracked);
+        assert!(r.objects[0].iterations[0].control_points > 0);
+        assert_eq!(r.objects[0].iterations[0].found, 0);
+        assert_relative_eq!(
+            t.objects()[0].pose().translation.vector,
+            pose.translation.vector,
+            epsilon = 1e-12
+        );
+    }
+}

@@ -148,3 +148,58 @@ fn summarise(label: &str, frames: &[tracking::experiments::DynamicFrame]) {
         rej * 100.0
     );
 }
+
+/// The peg and the hole: two objects tracked at once, the peg descending
+/// above the block and hiding part of it from some cameras.
+#[test]
+fn peg_and_hole_are_tracked_together() {
+    use tracking::edge_search::GrayView;
+    use tracking::experiments::{pose_error, three_camera_rig};
+    use tracking::tracker::{Tracker, TrackerConfig};
+    use vision::ObjectModel;
+    use vision::render::{Mesh, RenderConfig, Renderer, SceneObject};
+
+    let rig = three_camera_rig();
+    let hole = ObjectModel::cuboid(Vector3::new(0.1, 0.1, 0.04));
+    let peg = ObjectModel::cuboid(Vector3::new(0.02, 0.02, 0.08));
+    let hole_mesh = Mesh::from_model_with_face_albedo(&hole, &[0.5, 0.7, 0.6, 0.8, 0.9, 0.55]);
+    let peg_mesh = Mesh::from_model_with_face_albedo(&peg, &[0.95, 0.35, 0.45, 0.3, 0.4, 0.5]);
+    let hole_pose = Isometry3::new(Vector3::new(0.0, 0.0, -0.04), Vector3::new(0.0, 0.0, 0.3));
+    let peg_at = |k: usize| {
+        Isometry3::new(
+            Vector3::new(0.01, -0.01, 0.16 - 0.002 * k as f64),
+            Vector3::new(0.0, 0.0, -0.2),
+        )
+    };
+    let mut tracker = Tracker::new(
+        rig.iter().map(|v| v.camera).collect(),
+        TrackerConfig::default(),
+    );
+    tracker.add_object("hole", hole, hole_pose);
+    tracker.add_object("peg", peg, peg_at(0));
+    let mut renderer = Renderer::new(RenderConfig::default());
+    let mut worst = [(0.0f64, 0.0f64); 2];
+    for k in 0..15 {
+        let scene = [
+            SceneObject::new(hole_mesh.clone(), hole_pose),
+            SceneObject::new(peg_mesh.clone(), peg_at(k)),
+        ];
+        let images = renderer.render_all(&rig, &scene, k as u64);
+        let views: Vec<GrayView<'_>> = images
+            .iter()
+            .map(|i| GrayView::new(i.width() as usize, i.height() as usize, i.as_raw()).unwrap())
+            .collect();
+        let report = tracker.track(&views).unwrap();
+        assert!(report.objects.iter().all(|o| o.tracked), "frame {k}");
+        for (i, truth) in [hole_pose, peg_at(k)].iter().enumerate() {
+            let (t, r) = pose_error(&tracker.objects()[i].pose(), truth);
+            worst[i] = (worst[i].0.max(t), worst[i].1.max(r));
+        }
+    }
+    eprintln!(
+        "peg and hole: worst hole error {:.3} mm {:.3} deg, worst peg error {:.3} mm {:.3} deg",
+        worst[0].0, worst[0].1, worst[1].0, worst[1].1
+    );
+    assert!(worst[0].0 < 0.5 && worst[0].1 < 0.2);
+    assert!(worst[1].0 < 1.0 && worst[1].1 < 0.5);
+}

@@ -1,0 +1,172 @@
+use super::*;
+use nalgebra::Vector3;
+use std::path::Path;
+use tracking::experiments::{HEIGHT, WIDTH, test_mesh, test_object, three_camera_rig};
+use vision::camera::{CameraEntry, CameraFile};
+use vision::render::{RenderConfig, Renderer, SceneObject};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rig-track-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const BOX_CAO: &str = "V1\n8\n-0.1 -0.06 -0.04\n0.1 -0.06 -0.04\n0.1 0.06 -0.04\n-0.1 0.06 -0.04\n\
+-0.1 -0.06 0.04\n0.1 -0.06 0.04\n0.1 0.06 0.04\n-0.1 0.06 0.04\n0\n0\n6\n\
+4 0 3 2 1\n4 4 5 6 7\n4 0 1 5 4\n4 2 3 7 6\n4 1 2 6 5\n4 0 4 7 3\n0\n0\n";
+
+#[test]
+fn poses_parse_and_errors_say_why() {
+    let p = parse_pose("0.1 0.2 0.3 0 0 0 2").unwrap();
+    assert_eq!(p.translation.vector, Vector3::new(0.1, 0.2, 0.3));
+    assert!((p.rotation.angle()).abs() < 1e-12);
+    assert!(
+        parse_pose("1 2 3")
+            .unwrap_err()
+            .contains("expected 7 numbers")
+    );
+    assert!(parse_pose("1 2 3 0 0 x 1").unwrap_err().contains("\"x\""));
+    assert!(
+        parse_pose("0 0 0 0 0 0 0")
+            .unwrap_err()
+            .contains("non-zero")
+    );
+}
+
+#[test]
+fn three_camera_sequence_is_tracked_to_a_tum_file() {
+    let dir = scratch("three");
+    let rig = three_camera_rig();
+    let model = test_object();
+    let truth = Isometry3::new(Vector3::new(0.01, 0.0, -0.005), Vector3::new(0.1, 0.2, 0.3));
+    let mut renderer = Renderer::new(RenderConfig::default());
+    for c in 0..3 {
+        std::fs::create_dir_all(dir.join(format!("cam{c}"))).unwrap();
+    }
+    for f in 0..4 {
+        let pose = Isometry3::from_parts(
+            (truth.translation.vector + Vector3::new(0.002 * f as f64, 0.0, 0.0)).into(),
+            truth.rotation,
+        );
+        let images = renderer.render_all(&rig, &[SceneObject::new(test_mesh(&model), pose)], f);
+        for (c, img) in images.iter().enumerate() {
+            img.save(dir.join(format!("cam{c}/frame_{f:03}.png")))
+                .unwrap();
+        }
+    }
+    let file = CameraFile {
+        camera: rig
+            .iter()
+            .enumerate()
+            .map(|(i, v)| CameraEntry::new(format!("cam{i}"), WIDTH, HEIGHT, &v.camera))
+            .collect(),
+    };
+    file.save(dir.join("cameras.toml")).unwrap();
+    std::fs::write(dir.join("box.cao"), BOX_CAO).unwrap();
+    let init = tracking::report::pose_array(&truth);
+    let args = TrackArgs {
+        models: vec![dir.join("box.cao")],
+        cameras: dir.join("cameras.toml"),
+        images: dir.clone(),
+        init: vec![init.map(|v| v.to_string()).join(" ")],
+        out: dir.join("out.tum"),
+        report: Some(dir.join("report.json")),
+        spacing: 0.01,
+        fps: 25.0,
+    };
+    let summary = run(&args).unwrap();
+    assert_eq!(summary.frames, 4);
+    assert_eq!(summary.cameras, 3);
+    assert_eq!(summary.objects[0].tracked_frames, 4);
+    let tum = std::fs::read_to_string(dir.join("out.tum")).unwrap();
+    let lines: Vec<&str> = tum.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(lines.len(), 4);
+    let last: Vec<f64> = lines[3].split(' ').map(|v| v.parse().unwrap()).collect();
+    assert_eq!(last.len(), 8);
+    assert_eq!(last[0], 3.0);
+    assert!((last[1] - (0.01 + 0.006)).abs() < 5e-4, "x = {}", last[1]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    assert_eq!(json.as_array().map(Vec::len), Some(4));
+    assert!(json[0]["times"]["total_us"].as_f64().is_some());
+    assert!(
+        json[0]["objects"][0]["iterations"][0]["pose_inliers"]
+            .as_u64()
+            .unwrap()
+            > 50
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_inputs_give_errors_naming_the_file() {
+    let dir = scratch("bad");
+    let args = TrackArgs {
+        models: vec![dir.join("missing.cao")],
+        cameras: dir.join("missing.toml"),
+        images: dir.clone(),
+        init: vec![],
+        out: dir.join("out.tum"),
+        report: None,
+        spacing: 0.01,
+        fps: 25.0,
+    };
+    let err = run(&args).unwrap_err();
+    assert!(err.contains("missing.toml"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `rig track` on ViSP's castle: the castle and the cube composed by a `.cao`
+/// file with `load()`, the camera at the world origin, started from the
+/// first ground-truth pose.
+#[test]
+fn castle_through_rig_track() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/visp-castle-simu");
+    let Ok(seq) = vision::visp::CastleSequence::open(&root) else {
+        eprintln!("skipped: castle data not found at {}", root.display());
+        return;
+    };
+    let dir = scratch("castle");
+    let models = root.join("Models");
+    // Rotation rows (-1 0 0), (0 0 1), (0 1 0): a half turn about (0, 1, 1)/√2.
+    let tu = std::f64::consts::PI / 2f64.sqrt();
+    let cao = format!(
+        "V1\nload(\"{}\")\nload(\"{}\", t=[-0.2, 0.12, -0.15], tu=[0, {tu}, {tu}])\n0\n0\n0\n0\n0\n0\n",
+        models.join("chateau.cao").display(),
+        models.join("cube.cao").display()
+    );
+    std::fs::write(dir.join("scene.cao"), cao).unwrap();
+    let camera = vision::visp::camera_at_origin(seq.intrinsics);
+    CameraFile {
+        camera: vec![CameraEntry::new("visp", 640, 480, &camera)],
+    }
+    .save(dir.join("camera.toml"))
+    .unwrap();
+    let init = tracking::report::pose_array(&seq.poses[0]);
+    let args = TrackArgs {
+        models: vec![dir.join("scene.cao")],
+        cameras: dir.join("camera.toml"),
+        images: root.join("Images"),
+        init: vec![init.map(|v| v.to_string()).join(" ")],
+        out: dir.join("castle.tum"),
+        report: None,
+        spacing: 0.01,
+        fps: 25.0,
+    };
+    let summary = run(&args).unwrap();
+    assert_eq!(summary.frames, 40);
+    let tum = std::fs::read_to_string(dir.join("castle.tum")).unwrap();
+    let mut worst: f64 = 0.0;
+    for (k, line) in tum.lines().filter(|l| !l.starts_with('#')).enumerate() {
+        let v: Vec<f64> = line.split(' ').map(|x| x.parse().unwrap()).collect();
+        let t = Vector3::new(v[1], v[2], v[3]);
+        worst = worst.max((t - seq.poses[k].translation.vector).norm());
+    }
+    eprintln!(
+        "rig track on the castle: {summary}worst translation error {:.3} mm",
+        worst * 1e3
+    );
+    assert!(worst < 3e-3, "worst translation error {worst} m");
+    let _ = std::fs::remove_dir_all(&dir);
+}
