@@ -53,7 +53,7 @@
 //! # Camera file
 //!
 //! The TOML file that calibration writes and tracking reads is described in
-//! [`file`].
+//! [`file`](mod@file).
 
 pub mod file;
 

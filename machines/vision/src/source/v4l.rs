@@ -222,3 +222,49 @@ impl FrameSource for V4lSource {
         if self.planes { 3 } else { self.devices.len() }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn known_formats_map_to_unpackers() {
+        assert_eq!(
+            Pixels::from_fourcc(&FourCC::new(b"GREY")),
+            Some(Pixels::Grey)
+        );
+        assert_eq!(
+            Pixels::from_fourcc(&FourCC::new(b"Y16 ")),
+            Some(Pixels::Y16)
+        );
+        assert_eq!(
+            Pixels::from_fourcc(&FourCC::new(b"BGR3")),
+            Some(Pixels::Packed {
+                bpp: 3,
+                order: ChannelOrder::Bgr
+            })
+        );
+        assert_eq!(Pixels::from_fourcc(&FourCC::new(b"MJPG")), None);
+        assert!(wanted_matches(Pixels::Y16, &[b"GREY", b"Y16 "]));
+        assert!(!wanted_matches(Pixels::Grey, &[b"RGB3"]));
+        assert_eq!(names(&[b"GREY", b"Y16 "]), "GREY, Y16");
+    }
+
+    #[test]
+    fn a_missing_device_is_a_clear_error() {
+        let config = V4lConfig {
+            layout: V4lLayout::Devices(vec![PathBuf::from("/dev/no-such-video")]),
+            width: 640,
+            height: 480,
+            buffers: 4,
+        };
+        let e = V4lSource::open(&config)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(
+            e.contains("/dev/no-such-video") && e.contains("cannot open"),
+            "{e}"
+        );
+    }
+}
