@@ -50,6 +50,7 @@ pub enum Code {
     EntryExitNextState,
     DefaultsInBlock,
     DialogReturnWithoutReturn,
+    TooLarge,
     // Warnings.
     DuplicateRow,
     UnreachableState,
@@ -83,6 +84,7 @@ impl Code {
             Code::EntryExitNextState => "entry-exit-next-state",
             Code::DefaultsInBlock => "defaults-in-block",
             Code::DialogReturnWithoutReturn => "dialog-return-without-return",
+            Code::TooLarge => "too-large",
             Code::DuplicateRow => "duplicate-row",
             Code::UnreachableState => "unreachable-state",
             Code::UnusedSuperstate => "unused-superstate",

@@ -23,6 +23,14 @@ use crate::span::Span;
 use crate::syntax::ast::{self, BodyItem, Item, OptionLine, StateDecl};
 use std::collections::HashMap;
 
+/// Past this many diagnostics, "did you mean" is no longer computed.
+const MAX_SUGGESTIONS: usize = 200;
+
+/// The most rows all states may hold after superstate inheritance and
+/// `$other` expansion; beyond it the file is `too-large` (inheritance can
+/// grow the table quadratically in the file's size).
+pub const MAX_EFFECTIVE_ROWS: usize = 20_000_000;
+
 /// The default name of the fallback state.
 pub const DEFAULTS: &str = "Defaults";
 
@@ -107,7 +115,27 @@ impl<'a> Lower<'a> {
             .map(|i| self.own_rows(StateId(i as u32)))
             .collect();
         let supers = self.resolve_superstates();
-        let (rows, other, entry, exit) = inherit(&own, &supers);
+        let (rows, other, entry, exit) = match inherit(&own, &supers, self.events.len()) {
+            Ok(t) => t,
+            Err(()) => {
+                let first = self.decls[0];
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::TooLarge,
+                        format!("the dialog's table would exceed {MAX_EFFECTIVE_ROWS} rows"),
+                        Label::new(first.name.span, "in this dialog"),
+                    )
+                    .with_note("superstate inheritance and `$other` copy rows into every state that uses them"),
+                );
+                let n = own.len();
+                (
+                    vec![Vec::new(); n],
+                    vec![None; n],
+                    vec![Vec::new(); n],
+                    vec![Vec::new(); n],
+                )
+            }
+        };
 
         let mut states: Vec<State> = self
             .decls
@@ -262,6 +290,10 @@ impl<'a> Lower<'a> {
 
     /// The state whose name is closest to `name` by edit distance, if close.
     fn suggest(&self, name: &str) -> Option<StateId> {
+        // Each suggestion scans every state: bound the work on huge broken files.
+        if self.diags.len() > MAX_SUGGESTIONS {
+            return None;
+        }
         let key = fold(name);
         let limit = (key.chars().count() / 3).max(2);
         self.decls
@@ -279,6 +311,10 @@ impl<'a> Lower<'a> {
         let mut own = OwnRows::default();
         // Where each event's surviving row was written, for the warning.
         let mut seen: HashMap<String, Span> = HashMap::new();
+        // Index of each event's row in `own.rows`; overridden rows are dropped
+        // at the end (the later row wins).
+        let mut slot: HashMap<EventId, usize> = HashMap::new();
+        let mut replaced: Vec<bool> = Vec::new();
         for row in decl.rows() {
             let key = fold(&row.event.text);
             let actions: Vec<ActionId> = row
@@ -361,8 +397,15 @@ impl<'a> Lower<'a> {
                 span: row.span,
                 defined_in: id,
             };
-            own.rows.retain(|r| r.event != event);
+            if let Some(i) = slot.insert(event, own.rows.len()) {
+                replaced[i] = true;
+            }
             own.rows.push(new);
+            replaced.push(false);
+        }
+        if replaced.iter().any(|&r| r) {
+            let mut keep = replaced.iter().map(|&r| !r);
+            own.rows.retain(|_| keep.next().unwrap_or(true));
         }
         own
     }
@@ -463,8 +506,9 @@ type Inherited = (
 );
 
 /// Apply superstate inheritance to every state (the graph has no loops).
-fn inherit(own: &[OwnRows], supers: &[Vec<StateId>]) -> Inherited {
+fn inherit(own: &[OwnRows], supers: &[Vec<StateId>], events: usize) -> Result<Inherited, ()> {
     let n = own.len();
+    let mut total = 0usize;
     let mut done: Vec<Option<OwnRows>> = vec![None; n];
     for root in 0..n {
         // Post-order over the superstate graph, iteratively.
@@ -512,6 +556,14 @@ fn inherit(own: &[OwnRows], supers: &[Vec<StateId>]) -> Inherited {
                     eff.exit = parent.exit.clone();
                 }
             }
+            total += if eff.other.is_some() {
+                events
+            } else {
+                eff.rows.len()
+            };
+            if total > MAX_EFFECTIVE_ROWS {
+                return Err(());
+            }
             done[s] = Some(eff);
         }
     }
@@ -526,5 +578,5 @@ fn inherit(own: &[OwnRows], supers: &[Vec<StateId>]) -> Inherited {
         entry.push(d.entry.unwrap_or_default());
         exit.push(d.exit.unwrap_or_default());
     }
-    (rows, other, entry, exit)
+    Ok((rows, other, entry, exit))
 }

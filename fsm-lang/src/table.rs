@@ -7,7 +7,7 @@
 //! `$exit` rows are left out; a blank next state is written as the state
 //! itself. Names are as first spelled in the file.
 
-use crate::model::{Machine, Target};
+use crate::model::{EventId, Machine, Row, Target};
 use serde::ser::{Serialize, SerializeMap, Serializer};
 
 /// The table, fields in the order of BRIEF §4.
@@ -49,7 +49,24 @@ pub fn table(m: &Machine) -> Table {
     let name = |s: crate::model::StateId| m.state(s).name.text.clone();
     let mut transitions = Vec::new();
     for s in m.state_ids() {
-        for (e, row) in m.effective_rows(s) {
+        // The same rows as `Machine::effective_rows`, without its scan of
+        // every row for every event (large dialogs stay linear).
+        let st = m.state(s);
+        let mut own: Vec<(EventId, &Row)> = st.rows.iter().map(|r| (r.event, r)).collect();
+        own.sort_by_key(|(e, _)| *e);
+        let rows: Vec<(EventId, &Row)> = match &st.other {
+            None => own,
+            Some(other) => {
+                let mut own = own.into_iter().peekable();
+                m.event_ids()
+                    .map(|e| match own.next_if(|(oe, _)| *oe == e) {
+                        Some(pair) => pair,
+                        None => (e, other),
+                    })
+                    .collect()
+            }
+        };
+        for (e, row) in rows {
             transitions.push(Transition {
                 state: name(s),
                 event: m.event(e).name.text.clone(),
@@ -83,4 +100,45 @@ pub fn table(m: &Machine) -> Table {
 /// The table as pretty-printed JSON (what `fsm table --json` prints).
 pub fn to_json(m: &Machine) -> String {
     serde_json::to_string_pretty(&table(m)).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_match_the_models_effective_rows() {
+        let src = b"A: <C>\n (--) Z -> B\n (--) X ->\nB:\n (--) $other -> A\n (--) Y -> B\nC:\n (--) W -> C\n (--) Y -> A\n";
+        let m = crate::compile("t.fsm", src).machine.unwrap();
+        let t = table(&m);
+        let mut expected = Vec::new();
+        for s in m.state_ids() {
+            for (e, r) in m.effective_rows(s) {
+                let next = match r.target {
+                    Target::Stay => s,
+                    Target::State(t) => t,
+                };
+                expected.push((s, e, next));
+            }
+        }
+        let got: Vec<_> = t
+            .transitions
+            .iter()
+            .map(|tr| {
+                (
+                    m.find_state(&tr.state).unwrap(),
+                    m.find_event(&tr.event).unwrap(),
+                    m.find_state(&tr.next).unwrap(),
+                )
+            })
+            .collect();
+        assert_eq!(got, expected);
+        // A's own Z and X, C's W inherited (redirected to A), Y from C.
+        assert_eq!(t.transitions[0].event, "Z");
+        assert!(
+            t.transitions
+                .iter()
+                .any(|tr| tr.state == "A" && tr.event == "W" && tr.next == "A")
+        );
+    }
 }

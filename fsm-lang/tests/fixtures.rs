@@ -147,3 +147,16 @@ fn every_error_in_a_file_is_reported() {
         ]
     );
 }
+
+#[test]
+fn a_table_too_large_to_build_is_an_error_not_a_hang() {
+    // 5,000 states, each with `$other` over 5,000 events: 25 million cells.
+    let mut src = String::new();
+    for i in 0..5_000 {
+        src.push_str(&format!("S{i}:\n (--) E{i} -> S0\n (--) $other ->\n"));
+    }
+    let c = fsm_lang::compile("big.fsm", src.as_bytes());
+    assert!(c.machine.is_none());
+    let codes: Vec<&str> = c.diagnostics.errors().map(|d| d.code.as_str()).collect();
+    assert_eq!(codes, ["too-large"]);
+}

@@ -19,7 +19,11 @@ fuzz_target!(|data: &[u8]| {
     let Some(m2) = again.machine else {
         panic!("formatted text does not compile:\n{once}");
     };
-    assert_eq!(table, fsm_lang::table::table(&m2), "formatting changed the table");
+    assert_eq!(
+        table,
+        fsm_lang::table::table(&m2),
+        "formatting changed the table"
+    );
     let twice = fsm_lang::format::format_source("fuzz.fsm", once.as_bytes()).ok();
     assert_eq!(Some(once), twice, "formatting is not idempotent");
 });
