@@ -240,7 +240,6 @@ pub fn view(
     let facing = facing_faces(model, world_from_object, camera, config);
     let edges = classify_edges(model, &facing);
     let centre = camera.center();
-    // A length scale for the "just at the point" tolerance.
     let visible = points
         .iter()
         .map(|cp| {
@@ -268,6 +267,7 @@ pub fn view(
             } else {
                 0.0
             };
+            // Crossings this close to the point itself are its own surface.
             let tol = 1e-6 + 1e-9 * (p - centre).norm();
             [0.0, -step, step].iter().all(|&dz| {
                 let q = world_from_object * (cp.position + dir * dz);
