@@ -30,6 +30,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 
+/// The most points the operator is asked to place by hand.
+pub const MAX_MANUAL_POINTS: usize = 12;
+
 /// Settings of the procedure.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ProcedureConfig {
@@ -56,7 +59,7 @@ impl Default for ProcedureConfig {
             lm: LmConfig::default(),
             locator: TipLocator::default(),
             gate_probability: 0.99,
-            click_sigma: 0.5,
+            click_sigma: 0.3,
             max_rounds: 5,
             stable_sigmas: 0.5,
             seed: 1,
@@ -157,32 +160,41 @@ pub fn run_simulated(
     let click = Normal::new(0.0, config.click_sigma.max(0.0))
         .unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("zero normal"));
 
-    // 1. Bootstrap from six manually identified points.
-    let six = spread_points(&world, 6);
-    let mut data = CalibrationData {
-        camera_count: nc,
-        world: six.iter().map(|&i| world[i]).collect(),
-        world_blocks: six.iter().map(|&i| blocks[i]).collect(),
-        observations: Vec::new(),
-        image_sigma: config.click_sigma.max(config.locator.image_sigma),
-    };
-    for (k, &i) in six.iter().enumerate() {
-        for (j, cam) in scene.cameras.iter().enumerate() {
-            if let Some(u) = pinhole::project(&cam.params, &scene.points[i].truth) {
-                let u = u + Vector2::new(click.sample(&mut rng), click.sample(&mut rng));
-                data.observations.push(Observation {
-                    camera: j,
-                    point: k,
-                    pixel: [u.x, u.y],
-                });
+    // 1. Bootstrap from six manually identified points; should the six be
+    //    too poorly spread for a linear calibration under the click noise,
+    //    the operator places further points, up to twelve.
+    let mut manual = 6;
+    let (mut cal, mut data) = loop {
+        let chosen = spread_points(&world, manual);
+        let mut data = CalibrationData {
+            camera_count: nc,
+            world: chosen.iter().map(|&i| world[i]).collect(),
+            world_blocks: chosen.iter().map(|&i| blocks[i]).collect(),
+            observations: Vec::new(),
+            image_sigma: config.click_sigma.max(config.locator.image_sigma),
+        };
+        for (k, &i) in chosen.iter().enumerate() {
+            for (j, cam) in scene.cameras.iter().enumerate() {
+                if let Some(u) = pinhole::project(&cam.params, &scene.points[i].truth) {
+                    let u = u + Vector2::new(click.sample(&mut rng), click.sample(&mut rng));
+                    data.observations.push(Observation {
+                        camera: j,
+                        point: k,
+                        pixel: [u.x, u.y],
+                    });
+                }
             }
         }
-    }
-    let mut cal = calibrate(&data, config.model, &config.lm)?;
+        match calibrate(&data, config.model, &config.lm) {
+            Ok(cal) => break (cal, data),
+            Err(e) if manual >= MAX_MANUAL_POINTS.min(world.len()) => return Err(e),
+            Err(_) => manual += 1,
+        }
+    };
     let mut rounds = vec![report(
         0,
         &cal,
-        [six.len() * nc, data.observations.len(), 0, 0],
+        [manual * nc, data.observations.len(), 0, 0],
     )];
     progress(&rounds[0]);
 

@@ -317,3 +317,85 @@ mod tests {
         assert!(parse_model("fancy", 0.5).unwrap_err().contains("fancy"));
     }
 }
+
+#[cfg(test)]
+mod offline_tests {
+    use super::*;
+    use calibration::observations::{CameraInfo, ObservationsFile, PointRecord};
+    use calibration::sim::{SimConfig, SimScene};
+
+    #[test]
+    fn offline_calibration_writes_a_camera_file_that_vision_reads() {
+        let scene = SimScene::thesis(SimConfig {
+            points: 20,
+            cube_points: 0,
+            ..SimConfig::default()
+        });
+        let obs = scene.synthetic_observations(0.1, 3);
+        let file = ObservationsFile {
+            cameras: (0..3)
+                .map(|j| CameraInfo {
+                    name: format!("cam{j}"),
+                    width: 768,
+                    height: 576,
+                })
+                .collect(),
+            image_sigma: Some(0.1),
+            tool_offset: Some(scene.config.tool_offset),
+            points: scene
+                .points
+                .iter()
+                .enumerate()
+                .map(|(i, p)| PointRecord {
+                    joints: Some(std::array::from_fn(|k| p.joints[k])),
+                    world: None,
+                    world_sigma: None,
+                    covariance: None,
+                    images: (0..3)
+                        .map(|j| {
+                            obs.iter()
+                                .find(|o| o.point == i && o.camera == j)
+                                .map(|o| o.pixel)
+                        })
+                        .collect(),
+                })
+                .collect(),
+        };
+        let dir = std::env::temp_dir().join(format!("rig-calibrate-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let input = dir.join("observations.json");
+        std::fs::write(&input, serde_json::to_string(&file).unwrap()).unwrap();
+        let args = CalibrateArgs {
+            sim: false,
+            points: 80,
+            seed: 4,
+            observations: Some(input),
+            model: "correlated".into(),
+            coherence: 0.5,
+            out: dir.join("cameras.toml"),
+            report: Some(dir.join("report")),
+        };
+        let summary = run(&args).unwrap();
+        assert_eq!(summary.cameras.len(), 3);
+        assert_eq!(summary.observations, 60);
+        let loaded = CameraFile::load(&args.out).unwrap();
+        assert_eq!(loaded.camera.len(), 3);
+        for (entry, truth) in loaded.camera.iter().zip(scene.true_cameras()) {
+            assert!(
+                ((entry.fx - truth[0]) / truth[0]).abs() < 0.03,
+                "{} vs {}",
+                entry.fx,
+                truth[0]
+            );
+            assert!(entry.covariance_matrix().is_some());
+        }
+        assert!(dir.join("report/calibration.json").exists());
+        assert!(summary.to_string().contains("cam0: fx"));
+        let missing = CalibrateArgs {
+            observations: Some(dir.join("nope.json")),
+            ..args.clone()
+        };
+        assert!(run(&missing).unwrap_err().contains("nope.json"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

@@ -1,0 +1,79 @@
+//! The Figure 4.9 procedure and the thesis experiment on a small simulated
+//! workcell (the full 80-point run is the `thesis_experiment` example).
+
+use calibration::LmConfig;
+use calibration::experiment;
+use calibration::procedure::{ProcedureConfig, run_simulated, spread_points};
+use calibration::sim::{SimConfig, SimScene};
+
+fn scene() -> SimScene {
+    SimScene::thesis(SimConfig {
+        points: 16,
+        cube_points: 8,
+        ..SimConfig::default()
+    })
+}
+
+#[test]
+fn procedure_bootstraps_from_six_points_and_improves() {
+    let scene = scene();
+    let config = ProcedureConfig {
+        max_rounds: 2,
+        ..ProcedureConfig::default()
+    };
+    let mut seen = Vec::new();
+    let r = run_simulated(&scene, &config, |round| seen.push(round.round)).unwrap();
+    assert_eq!(seen, vec![0, 1, 2]);
+    let manual = r.rounds[0].accepted;
+    assert!(
+        (18..=36).contains(&manual),
+        "six to twelve manual points in three cameras: {manual}"
+    );
+    let last = r.rounds.last().unwrap();
+    assert_eq!(last.attempted, 16 * 3);
+    assert!(last.accepted >= 40, "{last:?}");
+    // The located tips are consistent with the final calibration.
+    assert!(last.rms_reprojection < 0.3, "{last:?}");
+    for (c, t) in r
+        .calibration
+        .bundle
+        .cameras
+        .iter()
+        .zip(scene.true_cameras())
+    {
+        assert!(
+            ((c[0] - t[0]) / t[0]).abs() < 0.05,
+            "fx {} vs {}",
+            c[0],
+            t[0]
+        );
+    }
+}
+
+#[test]
+fn spread_points_are_distinct_and_far_apart() {
+    let scene = scene();
+    let pts = scene.measured_points();
+    let six = spread_points(&pts, 6);
+    assert_eq!(six.len(), 6);
+    let mut s = six.clone();
+    s.sort();
+    s.dedup();
+    assert_eq!(s.len(), 6);
+}
+
+#[test]
+fn experiment_produces_table_curves_and_movements() {
+    let scene = scene();
+    let obs = scene.synthetic_observations(0.1, 5);
+    let rep = experiment::run(&scene, &obs, &[10, 16], 0, &LmConfig::default()).unwrap();
+    assert_eq!(rep.table.len(), 9, "three models x three cameras");
+    assert_eq!(rep.focal_curves.len(), 3);
+    assert!(rep.focal_curves.iter().all(|c| c.samples.len() == 2));
+    assert_eq!(rep.movements.len(), 16);
+    assert!(rep.table.iter().all(|r| r.sigma.iter().all(|s| *s > 0.0)));
+    // Fixed points are not moved; the others are.
+    assert_eq!(rep.summaries[0].model, "fixed");
+    let md = rep.table_markdown();
+    assert!(md.contains("correlated world points"));
+}
