@@ -75,7 +75,11 @@ fn main() {
         )
         .ok();
     }
-    writeln!(out, "/// Every generated machine.\npub const MACHINES: &[crate::Entry] = &[\n{table}];").ok();
+    writeln!(
+        out,
+        "/// Every generated machine.\npub const MACHINES: &[crate::Entry] = &[\n{table}];"
+    )
+    .ok();
     writeln!(out, "/// Dialogs that were not generated (unreadable or with errors).\npub const SKIPPED: usize = {skipped};").ok();
     let dest = PathBuf::from(std::env::var("OUT_DIR").unwrap_or_default()).join("machines.rs");
     if let Err(e) = std::fs::write(&dest, out) {

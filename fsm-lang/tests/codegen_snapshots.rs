@@ -71,8 +71,11 @@ fn expand_reports_errors_with_file_line_and_column() {
 #[test]
 fn compile_to_tokens_gives_a_skeleton_and_the_errors() {
     let options = fsm_lang::codegen::GenOptions::new("broken");
-    let (tokens, errors) =
-        fsm_lang::codegen::compile_to_tokens("fsm/broken.fsm", b"Idle:\n    (--) Go -> Nowhere\n", &options);
+    let (tokens, errors) = fsm_lang::codegen::compile_to_tokens(
+        "fsm/broken.fsm",
+        b"Idle:\n    (--) Go -> Nowhere\n",
+        &options,
+    );
     let errors = errors.expect("an error");
     assert!(errors.starts_with("--> fsm/broken.fsm:2:"), "{errors}");
     let text = fsm_lang::codegen::pretty(tokens).unwrap();
@@ -98,7 +101,9 @@ fn rig_machines() {
             println!("skipped {}: it has errors", path.display());
             continue;
         };
-        let machine = fsm_lang::compile_file(&path).machine.expect("it compiled above");
+        let machine = fsm_lang::compile_file(&path)
+            .machine
+            .expect("it compiled above");
         insta::with_settings!({ snapshot_path => "fixtures/codegen/snapshots/machines" }, {
             insta::assert_snapshot!(format!("expand_{}", stem(&path)), text);
             insta::assert_snapshot!(format!("dot_{}", stem(&path)), fsm_lang::diagram::dot(&machine));

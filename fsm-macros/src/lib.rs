@@ -51,7 +51,9 @@ fn expand(lit: &syn::LitStr) -> proc_macro2::TokenStream {
     };
     // Rebuild when the file changes.
     let tracked = path.to_string_lossy().into_owned();
-    let track = quote!(const _: &[u8] = include_bytes!(#tracked););
+    let track = quote!(
+        const _: &[u8] = include_bytes!(#tracked);
+    );
     let (tokens, errors) = fsm_lang::codegen::compile_to_tokens(&written, &source, &options);
     match errors {
         None => quote!(#track #tokens),

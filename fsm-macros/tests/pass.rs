@@ -54,7 +54,10 @@ fn a_generated_machine_runs() {
     assert!(m.actions().light);
 
     let d = m.dispatch(door::Event::Open, &0, &mut ());
-    assert_eq!((d.outcome, d.reply), (Outcome::Internal, Some(Reply::Error)));
+    assert_eq!(
+        (d.outcome, d.reply),
+        (Outcome::Internal, Some(Reply::Error))
+    );
 
     m.dispatch(door::Event::Unlock, &0, &mut ());
     assert!(!m.actions().light, "Locked's $exit ran");
@@ -68,7 +71,12 @@ fn a_generated_machine_runs() {
 fn a_failed_action_raises_exception() {
     let mut m = door::Machine::new(Door::default());
     let d = m.dispatch(door::Event::Open, &500, &mut ());
-    assert_eq!(d.outcome, Outcome::Exception { raised: "Exception" });
+    assert_eq!(
+        d.outcome,
+        Outcome::Exception {
+            raised: "Exception"
+        }
+    );
     assert_eq!(d.steps, 2, "the Exception event was dispatched next");
     assert_eq!(m.state(), door::State::Shut);
     assert_eq!(m.into_actions().log, ["start", "stop"]);
@@ -81,8 +89,14 @@ fn names_display_and_parse() {
     assert_eq!(door::Event::from_name("jammed"), Some(door::Event::Jammed));
     assert!("nope".parse::<door::Event>().is_err());
     assert_eq!(door::State::Locked.parent(), Some(door::State::Closed));
-    assert_eq!(door::Machine::<Door>::event_by_name("UNLOCK"), Some(door::Event::Unlock));
-    assert_eq!(door::Machine::<Door>::exception_event(), Some(door::Event::Exception));
+    assert_eq!(
+        door::Machine::<Door>::event_by_name("UNLOCK"),
+        Some(door::Event::Unlock)
+    );
+    assert_eq!(
+        door::Machine::<Door>::exception_event(),
+        Some(door::Event::Exception)
+    );
     assert!(door::TABLE.contains("\"initial\""));
     assert_eq!(door::NAME, "door");
 }

@@ -72,7 +72,11 @@ mod ours {
 
     pub fn run_flat(m: &mut flat::Machine<Counters>, events: &[bool]) -> u64 {
         for &next in events {
-            let e = if next { flat::Event::Next } else { flat::Event::Ping };
+            let e = if next {
+                flat::Event::Next
+            } else {
+                flat::Event::Ping
+            };
             m.dispatch(black_box(e), &(), &mut ());
         }
         m.actions().total()
@@ -86,7 +90,11 @@ mod ours {
 
     pub fn run_nested(m: &mut nested::Machine<Counters>, events: &[bool]) -> u64 {
         for &next in events {
-            let e = if next { nested::Event::Next } else { nested::Event::Tick };
+            let e = if next {
+                nested::Event::Next
+            } else {
+                nested::Event::Tick
+            };
             m.dispatch(black_box(e), &(), &mut ());
         }
         m.actions().total()
@@ -297,12 +305,20 @@ fn bench(c: &mut Criterion) {
     let ours_flat = ours::run_flat(&mut ours::flat_machine(), &events);
     let mut sf = Counters::default().state_machine();
     for &n in &events {
-        sf.handle(&if n { with_statig::flat::Event::Next } else { with_statig::flat::Event::Ping });
+        sf.handle(&if n {
+            with_statig::flat::Event::Next
+        } else {
+            with_statig::flat::Event::Ping
+        });
     }
     let statig_flat = sf.inner().total();
     let mut mf = with_smlang::flat::StateMachine::new(with_smlang::flat::Context::default());
     for &n in &events {
-        let _ = mf.process_event(if n { with_smlang::flat::Events::Next } else { with_smlang::flat::Events::Ping });
+        let _ = mf.process_event(if n {
+            with_smlang::flat::Events::Next
+        } else {
+            with_smlang::flat::Events::Ping
+        });
     }
     assert_eq!(ours_flat, statig_flat);
     assert_eq!(ours_flat, mf.context().0.total());
@@ -310,11 +326,19 @@ fn bench(c: &mut Criterion) {
     let ours_nested = ours::run_nested(&mut ours::nested_machine(), &events);
     let mut sn = with_statig::nested::Hsm::default().state_machine();
     for &n in &events {
-        sn.handle(&if n { with_statig::nested::Event::Next } else { with_statig::nested::Event::Tick });
+        sn.handle(&if n {
+            with_statig::nested::Event::Next
+        } else {
+            with_statig::nested::Event::Tick
+        });
     }
     let mut mn = with_smlang::nested::StateMachine::new(with_smlang::nested::Context::default());
     for &n in &events {
-        let _ = mn.process_event(if n { with_smlang::nested::Events::Next } else { with_smlang::nested::Events::Tick });
+        let _ = mn.process_event(if n {
+            with_smlang::nested::Events::Next
+        } else {
+            with_smlang::nested::Events::Tick
+        });
     }
     assert_eq!(ours_nested, sn.inner().0.total());
     assert_eq!(ours_nested, mn.context().0.total());
@@ -322,7 +346,11 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("flat");
     g.throughput(Throughput::Elements(BATCH as u64));
     g.bench_function("fsm-macros", |b| {
-        b.iter_batched_ref(ours::flat_machine, |m| ours::run_flat(m, &events), BatchSize::SmallInput)
+        b.iter_batched_ref(
+            ours::flat_machine,
+            |m| ours::run_flat(m, &events),
+            BatchSize::SmallInput,
+        )
     });
     g.bench_function("statig", |b| {
         b.iter_batched_ref(
@@ -333,7 +361,11 @@ fn bench(c: &mut Criterion) {
             },
             |m| {
                 for &n in &events {
-                    m.handle(&black_box(if n { with_statig::flat::Event::Next } else { with_statig::flat::Event::Ping }));
+                    m.handle(&black_box(if n {
+                        with_statig::flat::Event::Next
+                    } else {
+                        with_statig::flat::Event::Ping
+                    }));
                 }
                 m.inner().total()
             },
@@ -345,7 +377,11 @@ fn bench(c: &mut Criterion) {
             || with_smlang::flat::StateMachine::new(with_smlang::flat::Context::default()),
             |m| {
                 for &n in &events {
-                    let _ = m.process_event(black_box(if n { with_smlang::flat::Events::Next } else { with_smlang::flat::Events::Ping }));
+                    let _ = m.process_event(black_box(if n {
+                        with_smlang::flat::Events::Next
+                    } else {
+                        with_smlang::flat::Events::Ping
+                    }));
                 }
                 m.context().0.total()
             },
@@ -357,7 +393,11 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("nested");
     g.throughput(Throughput::Elements(BATCH as u64));
     g.bench_function("fsm-macros", |b| {
-        b.iter_batched_ref(ours::nested_machine, |m| ours::run_nested(m, &events), BatchSize::SmallInput)
+        b.iter_batched_ref(
+            ours::nested_machine,
+            |m| ours::run_nested(m, &events),
+            BatchSize::SmallInput,
+        )
     });
     g.bench_function("statig", |b| {
         b.iter_batched_ref(
@@ -368,7 +408,11 @@ fn bench(c: &mut Criterion) {
             },
             |m| {
                 for &n in &events {
-                    m.handle(&black_box(if n { with_statig::nested::Event::Next } else { with_statig::nested::Event::Tick }));
+                    m.handle(&black_box(if n {
+                        with_statig::nested::Event::Next
+                    } else {
+                        with_statig::nested::Event::Tick
+                    }));
                 }
                 m.inner().0.total()
             },
@@ -380,7 +424,11 @@ fn bench(c: &mut Criterion) {
             || with_smlang::nested::StateMachine::new(with_smlang::nested::Context::default()),
             |m| {
                 for &n in &events {
-                    let _ = m.process_event(black_box(if n { with_smlang::nested::Events::Next } else { with_smlang::nested::Events::Tick }));
+                    let _ = m.process_event(black_box(if n {
+                        with_smlang::nested::Events::Next
+                    } else {
+                        with_smlang::nested::Events::Tick
+                    }));
                 }
                 m.context().0.total()
             },

@@ -38,7 +38,12 @@ impl Scripted {
     }
 
     /// What action `action` does: raise, else set the next event.
-    pub fn act<E: Copy>(&mut self, action: usize, ctx: &mut Ctx<'_, E, ()>, all: &[E]) -> ActionResult {
+    pub fn act<E: Copy>(
+        &mut self,
+        action: usize,
+        ctx: &mut Ctx<'_, E, ()>,
+        all: &[E],
+    ) -> ActionResult {
         let event = |slot: Option<&Option<usize>>| slot.copied().flatten().and_then(|e| all.get(e));
         if let Some(&e) = event(self.raise.get(action)) {
             ctx.raise(e);
@@ -59,7 +64,11 @@ pub struct Entry {
 
 /// Start `machine`, dispatch `events` (indices into `all`), return the trace
 /// as `fsm sim --json` lines.
-pub fn run<M: StateMachine<Payload = ()>>(mut machine: M, all: &[M::Event], events: &[usize]) -> Vec<String> {
+pub fn run<M: StateMachine<Payload = ()>>(
+    mut machine: M,
+    all: &[M::Event],
+    events: &[usize],
+) -> Vec<String> {
     let mut trace = JsonTrace::new();
     machine.start(&(), &mut trace);
     for &e in events {

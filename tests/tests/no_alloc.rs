@@ -49,9 +49,22 @@ macro_rules! plain {
 impl deep::Actions for Actions {
     type Payload = u32;
     plain!(
-        open_session, close_session, note_drop, show_menu, resume, farewell, open_editor,
-        show_next, unlock_document, lock_document, reload, insert_key, flush, busy,
-        show_offline, dial
+        open_session,
+        close_session,
+        note_drop,
+        show_menu,
+        resume,
+        farewell,
+        open_editor,
+        show_next,
+        unlock_document,
+        lock_document,
+        reload,
+        insert_key,
+        flush,
+        busy,
+        show_offline,
+        dial
     );
     fn greet(&mut self, ctx: &mut Ctx<'_, deep::Event, u32>) -> ActionResult {
         if *ctx.payload() == 1 {
