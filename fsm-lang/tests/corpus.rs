@@ -227,3 +227,29 @@ fn a_few_corpus_tables_snapshot() {
         );
     }
 }
+
+#[test]
+fn every_corpus_dialog_formats_idempotently_and_keeps_its_table() {
+    let Some(files) = corpus_files() else { return };
+    for f in &files {
+        let name = f.display().to_string();
+        let bytes = std::fs::read(f).unwrap();
+        let before = fsm_lang::compile(&name, &bytes).machine.unwrap();
+        let once = fsm_lang::format::format_source(&name, &bytes).unwrap();
+        let twice = fsm_lang::format::format_source(&name, once.as_bytes()).unwrap();
+        assert_eq!(once, twice, "formatting {name} is not idempotent");
+        let after = fsm_lang::compile(&name, once.as_bytes()).machine.unwrap();
+        assert_eq!(
+            fsm_lang::table::table(&before),
+            fsm_lang::table::table(&after),
+            "formatting {name} changed its table"
+        );
+        let comments = |t: &[u8]| t.iter().filter(|&&b| b == b'!').count();
+        let cut = bytes.iter().position(|&b| b == 0x1A).unwrap_or(bytes.len());
+        assert_eq!(
+            comments(&bytes[..cut]),
+            comments(once.as_bytes()),
+            "{name} lost comments"
+        );
+    }
+}
