@@ -26,7 +26,9 @@ pub struct CollinearityConfig {
 impl Default for CollinearityConfig {
     fn default() -> Self {
         Self {
-            max_trials: 30,
+            // Pairs are minimal sets of 2: at 30 % contamination 7 random
+            // pairs find a clean one with 99 % probability (robust::trials_needed).
+            max_trials: 10,
             sigma_floor: 0.4,
         }
     }

@@ -214,6 +214,16 @@ struct Measurement {
     row: Row,
 }
 
+/// What one iteration produced.
+struct Outcome {
+    /// The updated pose, `None` when too few measurements survived.
+    pose: Option<Isometry3<f64>>,
+    report: IterationReport,
+    measurements: Vec<Measurement>,
+    /// Per measurement: used in the final fit.
+    inliers: Vec<bool>,
+}
+
 /// How far to search from each control point.
 #[derive(Clone, Copy, Debug)]
 enum Window {
@@ -418,15 +428,14 @@ impl Tracker {
                 } else {
                     Window::Fixed(self.config.refine_radius)
                 };
-                let (new_pose, report, meas, inliers) =
-                    self.iterate(oi, &pose, vis, images, window, &mut times);
-                iterations.push(report);
-                match new_pose {
+                let outcome = self.iterate(oi, &pose, vis, images, window, &mut times);
+                iterations.push(outcome.report);
+                match outcome.pose {
                     Some(p) => {
                         pose = p;
                         tracked = true;
-                        last = meas;
-                        last_inliers = inliers;
+                        last = outcome.measurements;
+                        last_inliers = outcome.inliers;
                     }
                     None => {
                         tracked = false;
@@ -523,7 +532,7 @@ impl Tracker {
             // Without a filter to gate by, the window halves from the largest.
             let radius =
                 (self.config.max_radius * 0.5f64.powi(it as i32)).max(self.config.refine_radius);
-            let (p, report, _, _) = self.iterate(
+            let outcome = self.iterate(
                 index,
                 &pose,
                 &vis,
@@ -531,16 +540,15 @@ impl Tracker {
                 Window::Fixed(radius),
                 &mut times,
             );
-            if let Some(p) = p {
+            if let Some(p) = outcome.pose {
                 pose = p;
             }
-            out.push((pose, report));
+            out.push((pose, outcome.report));
         }
         Ok(out)
     }
 
     /// One pose-update iteration of object `oi` from `pose`.
-    #[allow(clippy::type_complexity)]
     fn iterate(
         &mut self,
         oi: usize,
@@ -549,12 +557,7 @@ impl Tracker {
         images: &[GrayView<'_>],
         window: Window,
         times: &mut StageTimes,
-    ) -> (
-        Option<Isometry3<f64>>,
-        IterationReport,
-        Vec<Measurement>,
-        Vec<bool>,
-    ) {
+    ) -> Outcome {
         let config = &self.config;
         let o = &self.objects[oi];
         let mut report = IterationReport::default();
@@ -660,13 +663,23 @@ impl Tracker {
         };
         times.pose_us += micros(t);
         let Some(ds) = ds.filter(|d| d.iter().all(|v| v.is_finite())) else {
-            return (None, report, meas, inliers);
+            return Outcome {
+                pose: None,
+                report,
+                measurements: meas,
+                inliers,
+            };
         };
         report.rms_after_px = rms(used.iter().map(|r| r.residual(&ds)));
         report.correction_m = ds.fixed_rows::<3>(0).norm();
         report.correction_rad = ds.fixed_rows::<3>(3).norm();
         let new_pose = apply_pose_increment(pose, &Vector6::from(ds));
-        (Some(new_pose), report, meas, inliers)
+        Outcome {
+            pose: Some(new_pose),
+            report,
+            measurements: meas,
+            inliers,
+        }
     }
 }
 

@@ -1,0 +1,74 @@
+//! CPU time of the benchmark's tracking cycle, for loaded machines where
+//! wall-clock benchmarks mislead: `cycle_cpu N` runs N cycles and prints the
+//! process CPU time per cycle (Linux, from /proc/self/stat).
+
+use nalgebra::{Isometry3, Vector3};
+use tracking::edge_search::GrayView;
+use tracking::experiments::{perturbed, test_mesh, test_object, three_camera_rig};
+use tracking::tracker::{Tracker, TrackerConfig};
+use vision::render::{Distractors, RenderConfig, Renderer, SceneObject};
+
+/// User + system CPU seconds of this process.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let fields: Vec<&str> = stat.rsplit(')').next()?.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+fn main() {
+    let n: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1000);
+    let rig = three_camera_rig();
+    let model = test_object();
+    let truth = Isometry3::new(
+        Vector3::new(0.01, -0.005, 0.0),
+        Vector3::new(0.3, -0.2, 0.4),
+    );
+    let mut renderer = Renderer::new(RenderConfig {
+        distractors: Distractors {
+            count: 30,
+            in_front: true,
+            ..Distractors::default()
+        },
+        ..RenderConfig::default()
+    });
+    let images = renderer.render_all(&rig, &[SceneObject::new(test_mesh(&model), truth)], 0);
+    let views: Vec<GrayView<'_>> = images
+        .iter()
+        .map(|i| GrayView::new(i.width() as usize, i.height() as usize, i.as_raw()).unwrap())
+        .collect();
+    let mut tracker = Tracker::new(
+        rig.iter().map(|v| v.camera).collect(),
+        TrackerConfig::default(),
+    );
+    tracker.add_object("box", model, perturbed(&truth, 2e-3, 0.01));
+    let fresh: Vec<Tracker> = (0..n).map(|_| tracker.clone()).collect();
+    let (c0, w0) = (cpu_seconds().unwrap_or(0.0), std::time::Instant::now());
+    let mut stages = tracking::report::StageTimes::default();
+    for mut t in fresh {
+        if let Ok(r) = t.track(&views) {
+            stages.add(&r.times);
+        }
+    }
+    let cpu = cpu_seconds().unwrap_or(0.0) - c0;
+    let wall = w0.elapsed().as_secs_f64();
+    let k = n as f64;
+    println!(
+        "{n} cycles: {:.3} ms CPU per cycle, {:.3} ms wall per cycle",
+        cpu / k * 1e3,
+        wall / k * 1e3
+    );
+    println!(
+        "wall per stage (us): predict {:.1}, visibility {:.1}, search {:.1}, lines {:.1}, pose {:.1}, update {:.1}, total {:.1}",
+        stages.predict_us / k,
+        stages.visibility_us / k,
+        stages.search_us / k,
+        stages.lines_us / k,
+        stages.pose_us / k,
+        stages.update_us / k,
+        stages.total_us / k
+    );
+}
