@@ -268,6 +268,10 @@ pub fn run(args: &CalibrateArgs) -> Result<CalibrationSummary, String> {
             .collect();
         (cal, sizes, data.observations.len(), Vec::new(), None, None)
     };
+    if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+    }
     camera_file(&cal, &sizes)
         .save(&args.out)
         .map_err(|e| e.to_string())?;
