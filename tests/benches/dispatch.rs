@@ -205,10 +205,12 @@ mod with_statig {
             }
             #[superstate(superstate = "top", entry_action = "enter", exit_action = "leave")]
             fn left(event: &Event) -> Outcome<State> {
+                let _ = event;
                 Super
             }
             #[superstate(superstate = "top", entry_action = "enter", exit_action = "leave")]
             fn right(event: &Event) -> Outcome<State> {
+                let _ = event;
                 Super
             }
             #[superstate(entry_action = "enter")]
@@ -299,6 +301,7 @@ mod with_smlang {
 }
 
 fn bench(c: &mut Criterion) {
+    use statig::blocking::IntoStateMachineExt as _;
     let events = events();
 
     // Same work everywhere: check the counters agree before timing.
