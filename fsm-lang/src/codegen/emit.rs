@@ -520,7 +520,7 @@ impl Gen<'_> {
                 Some(goto) => self.goto_code(goto),
             };
             quote! {
-                fn #name<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, t: &mut T) -> bool {
+                #[inline] fn #name<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, t: &mut T) -> bool {
                     #actions
                     #tail
                 }
@@ -562,7 +562,7 @@ impl Gen<'_> {
             }
         };
         quote! {
-            fn step<T: #rt_trace>(&mut self, event: Event, ctx: &mut Ctx<'_, A>, t: &mut T) -> Option<bool> {
+            #[inline] fn step<T: #rt_trace>(&mut self, event: Event, ctx: &mut Ctx<'_, A>, t: &mut T) -> Option<bool> {
                 #body
             }
         }
@@ -594,7 +594,7 @@ impl Gen<'_> {
         let rt_trace = self.trace_path();
         if !self.uses_return {
             return quote! {
-                fn returns<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, t: &mut T) -> bool {
+                #[inline] fn returns<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, t: &mut T) -> bool {
                     false
                 }
             };
@@ -648,7 +648,7 @@ impl Gen<'_> {
             }
         };
         quote! {
-            fn returns<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, t: &mut T) -> bool {
+            #[inline] fn returns<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, t: &mut T) -> bool {
                 let mut moved = false;
                 while let Some(to) = self.ret.take() {
                     #travel
@@ -670,7 +670,7 @@ impl Gen<'_> {
             None => quote!(self.err.get_or_insert(e.message);),
         };
         quote! {
-            fn after(&mut self, done: #rt::ActionResult, ctx: &mut Ctx<'_, A>) -> bool {
+            #[inline] fn after(&mut self, done: #rt::ActionResult, ctx: &mut Ctx<'_, A>) -> bool {
                 let raised = ctx.take_raised();
                 if let Err(e) = done {
                     #failed
@@ -794,7 +794,7 @@ impl Gen<'_> {
                 #ret
 
                 /// Dispatch one event (`None`: the start) and report its step.
-                fn one<T: #rt_trace>(&mut self, event: Option<Event>, ctx: &mut Ctx<'_, A>, t: &mut T) -> #rt::Outcome {
+                #[inline] fn one<T: #rt_trace>(&mut self, event: Option<Event>, ctx: &mut Ctx<'_, A>, t: &mut T) -> #rt::Outcome {
                     let from = self.state;
                     self.exc = None;
                     self.err = None;
@@ -841,7 +841,7 @@ impl Gen<'_> {
 
                 /// One event (`None`: the start), then every next and
                 /// exception event it chains, up to the runaway bound.
-                fn run<T: #rt_trace>(&mut self, first: Option<Event>, ctx: &mut Ctx<'_, A>, t: &mut T) -> #rt::Dispatched {
+                #[inline] fn run<T: #rt_trace>(&mut self, first: Option<Event>, ctx: &mut Ctx<'_, A>, t: &mut T) -> #rt::Dispatched {
                     let outcome = self.one(first, ctx, t);
                     let mut result = #rt::Dispatched {
                         outcome,
@@ -901,7 +901,7 @@ impl Gen<'_> {
                     self.run(None, &mut ctx, trace)
                 }
 
-                fn dispatch<T: #rt_trace>(&mut self, event: Event, payload: &A::Payload, trace: &mut T) -> #rt::Dispatched {
+                #[inline] fn dispatch<T: #rt_trace>(&mut self, event: Event, payload: &A::Payload, trace: &mut T) -> #rt::Dispatched {
                     if !self.started {
                         self.start(payload, trace);
                     }
