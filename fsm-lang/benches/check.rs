@@ -42,6 +42,9 @@ fn bench(c: &mut Criterion) {
     g.bench_function("compile (parse + lower + check)", |b| {
         b.iter(|| fsm_lang::compile("big.fsm", src.as_bytes()))
     });
+    g.bench_function("parse (syntax tree only)", |b| {
+        b.iter(|| fsm_lang::parse("big.fsm", src.as_bytes()))
+    });
     g.bench_function("fmt", |b| {
         b.iter(|| fsm_lang::format::format_source("big.fsm", src.as_bytes()))
     });
