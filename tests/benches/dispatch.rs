@@ -278,9 +278,10 @@ mod with_smlang {
 
         impl Default for Context {
             fn default() -> Self {
-                let mut c = super::super::Counters::default();
-                c.enter = 2;
-                Context(c)
+                Context(super::super::Counters {
+                    enter: 2,
+                    ..Default::default()
+                })
             }
         }
 
