@@ -3,6 +3,7 @@
 //! binary runs.
 
 pub mod calibrate;
+pub mod rig;
 pub mod teleop;
 pub mod tracker;
 pub mod view;

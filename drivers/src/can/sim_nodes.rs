@@ -23,6 +23,9 @@ pub struct SimCanDevices {
     seq: u8,
     /// Frames the devices could not encode (a value out of the map's range).
     pub encode_errors: u64,
+    /// Buttons the master reports instead of the operator script's (a test
+    /// hook: release the deadman, press the trigger).
+    pub buttons_override: Option<crate::devices::Buttons>,
 }
 
 impl SimCanDevices {
@@ -42,6 +45,7 @@ impl SimCanDevices {
             leg_mid,
             seq: 0,
             encode_errors: 0,
+            buttons_override: None,
         }
     }
 
@@ -102,12 +106,13 @@ impl SimCanDevices {
             && let Ok(r) = self.rig.master.read()
         {
             let ext = r.legs - self.leg_mid;
+            let b = self.buttons_override.unwrap_or(r.buttons);
             let msg = Message::MasterReading {
                 legs: [ext[0], ext[1], ext[2], ext[3], ext[4], ext[5]],
                 buttons: Buttons {
-                    deadman: r.buttons.deadman,
-                    trigger: r.buttons.trigger,
-                    reindex: r.buttons.reindex,
+                    deadman: b.deadman,
+                    trigger: b.trigger,
+                    reindex: b.reindex,
                 },
                 seq: self.seq & 0x3F,
             };

@@ -1,0 +1,256 @@
+//! The default scenario: the teleop controller on the runtime's deterministic
+//! scheduler, driving the simulated rig over a virtual CAN bus at 1 kHz.
+//!
+//! The scripted operator presses the deadman and taps on the table; faults
+//! can be injected at set times (a device going silent, bus loss). The run
+//! returns data: the summary, the supervisor's log and its dispatch trace.
+
+use super::io::{RigIo, SimCanRig};
+use super::teleop::{Event, Machine, TeleopActions, TeleopConfig, TeleopLog};
+use drivers::can::{Faults, Layout};
+use drivers::sim::{OperatorScript, RigConfig, SimFaults};
+use runtime::{Process, Sim, StopMode, Timer, TraceRecord, Tracer};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// How far below the tool's starting point the table is (m).
+pub const TABLE_BELOW_START: f64 = 0.003;
+
+/// A fault injected at a time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Injection {
+    /// Devices go silent (or come back).
+    Devices(SimFaults),
+    /// Loss, delay and jitter on the bus.
+    Bus(Faults),
+    /// The master reports these buttons instead of the operator's (`None`: the operator's again).
+    Buttons(Option<drivers::Buttons>),
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub seconds: f64,
+    pub seed: u64,
+    pub layout: Layout,
+    pub operator: OperatorScript,
+    pub injections: Vec<(f64, Injection)>,
+}
+
+impl Default for Scenario {
+    /// Five taps on the table at 1 Hz under position-force control.
+    fn default() -> Self {
+        Scenario {
+            seconds: 6.0,
+            seed: 1,
+            layout: Layout::Fd,
+            operator: OperatorScript::Tapping {
+                height: 0.005,
+                depth: 0.006,
+                period_s: 1.0,
+                dip_s: 0.5,
+                taps: 5,
+            },
+            injections: Vec::new(),
+        }
+    }
+}
+
+/// The rig's IO with the scenario's injections applied on time.
+struct ScheduledRig {
+    rig: SimCanRig,
+    pending: Vec<(f64, Injection)>,
+}
+
+impl RigIo for ScheduledRig {
+    fn exchange(&mut self) -> Vec<drivers::can::LinkEvent> {
+        let t = self.rig.time();
+        while let Some(&(at, inj)) = self.pending.first() {
+            if at > t {
+                break;
+            }
+            match inj {
+                Injection::Devices(f) => self.rig.set_device_faults(f),
+                Injection::Bus(f) => self.rig.set_bus_faults(f),
+                Injection::Buttons(b) => self.rig.devices.buttons_override = b,
+            }
+            self.pending.remove(0);
+        }
+        self.rig.exchange()
+    }
+    fn master(&mut self) -> &mut dyn drivers::MasterDevice {
+        self.rig.master()
+    }
+    fn slave(&mut self) -> &mut dyn drivers::SlaveDevice {
+        self.rig.slave()
+    }
+    fn sensor(&mut self) -> &mut dyn drivers::ForceTorqueSensor {
+        self.rig.sensor()
+    }
+    fn time(&self) -> f64 {
+        self.rig.time()
+    }
+    fn distance_to_contact(&self) -> Option<(f64, f64)> {
+        self.rig.distance_to_contact()
+    }
+    fn link_counters(&self) -> drivers::can::LinkCounters {
+        self.rig.link_counters()
+    }
+}
+
+/// A state change of the supervisor.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StateChange {
+    pub t: f64,
+    pub event: String,
+    pub from: String,
+    pub to: String,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Outcome {
+    pub seconds: f64,
+    pub final_state: String,
+    pub dispatches: u64,
+    pub state_changes: Vec<StateChange>,
+    pub log: TeleopLog,
+    pub link: drivers::can::LinkCounters,
+    /// Dispatch latency of the tick, ns (p50, p99, max), as measured on this machine.
+    pub latency_ns: (u64, u64, u64),
+    #[serde(skip)]
+    pub trace: Vec<TraceRecord>,
+}
+
+/// Shares the actions' log with the caller while the machine owns them.
+struct Shared<IO: RigIo> {
+    actions: TeleopActions<IO>,
+    out: Arc<Mutex<Option<(TeleopLog, drivers::can::LinkCounters)>>>,
+}
+
+/// Run `scenario`. `progress` is called about ten times per simulated second
+/// with the simulated time.
+pub fn run(scenario: &Scenario, mut progress: impl FnMut(f64)) -> Result<Outcome, String> {
+    let mut config = RigConfig {
+        seed: scenario.seed,
+        operator: scenario.operator.clone(),
+        ..RigConfig::default()
+    };
+    // The table 3 mm below the tool's starting point: the taps reach it.
+    let tip_z = config.puma.forward(&config.slave_start).translation.z;
+    config.environment = drivers::sim::Environment::table(tip_z - TABLE_BELOW_START, 2e4, 20.0);
+    let mut teleop = TeleopConfig {
+        puma: config.puma.clone(),
+        master: config.master.clone(),
+        ..TeleopConfig::default()
+    };
+    teleop.backward.force_ratio = 0.5;
+    let mut pending = scenario.injections.clone();
+    pending.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let io = ScheduledRig {
+        rig: SimCanRig::new(config, scenario.layout),
+        pending,
+    };
+    let out = Arc::new(Mutex::new(None));
+    let shared = Shared {
+        actions: TeleopActions::new(io, teleop),
+        out: out.clone(),
+    };
+    let tracer = Tracer::ring(1 << 20);
+    let mut sim = Sim::new();
+    let period = Duration::from_millis(1);
+    let address = sim.add(
+        Process::new("teleop", Machine::new(SharedActions(shared)), ())
+            .timer(Timer::every(period, Event::Tick, ()))
+            .tracer(&tracer),
+    );
+    let total = Duration::from_secs_f64(scenario.seconds.max(0.0));
+    let chunk = Duration::from_millis(100);
+    let mut t = Duration::ZERO;
+    while t < total {
+        t = (t + chunk).min(total);
+        sim.run_until(t);
+        progress(t.as_secs_f64());
+    }
+    // Ask the machine for its log through its own mailbox, then stop.
+    let _ = address.post(Event::Shutdown, ());
+    sim.settle();
+    let metrics = address.metrics();
+    let reports = sim.shutdown(StopMode::Drain);
+    let _ = reports;
+    let trace = tracer.records_of("teleop");
+    let (log, link) = out
+        .lock()
+        .map_err(|_| "the teleop log was poisoned".to_string())?
+        .take()
+        .ok_or("the teleop machine did not report its log")?;
+    let state_changes: Vec<StateChange> = trace
+        .iter()
+        .filter(|r| r.from.is_some() && r.from.as_deref() != Some(&*r.to))
+        .map(|r| StateChange {
+            t: r.t as f64 * 1e-9,
+            event: r.event.as_deref().unwrap_or("").to_string(),
+            from: r.from.as_deref().unwrap_or("").to_string(),
+            to: r.to.to_string(),
+        })
+        .collect();
+    let final_state = trace.last().map(|r| r.to.to_string()).unwrap_or_default();
+    let latency = &metrics.dispatch_latency;
+    Ok(Outcome {
+        seconds: scenario.seconds,
+        final_state,
+        dispatches: trace.len() as u64,
+        state_changes,
+        log,
+        link,
+        latency_ns: (
+            latency.value_at_quantile(0.5),
+            latency.value_at_quantile(0.99),
+            latency.max(),
+        ),
+        trace,
+    })
+}
+
+/// The actions with a hook: on `Shutdown` they hand their log to the caller.
+struct SharedActions<IO: RigIo>(Shared<IO>);
+
+macro_rules! forward_actions {
+    ($($name:ident),* $(,)?) => {
+        $(
+            fn $name(&mut self, ctx: &mut runtime::machine::Ctx<'_, Event, ()>) -> runtime::machine::ActionResult {
+                super::teleop::teleop::Actions::$name(&mut self.0.actions, ctx)
+            }
+        )*
+    };
+}
+
+impl<IO: RigIo> super::teleop::teleop::Actions for SharedActions<IO> {
+    type Payload = ();
+
+    forward_actions!(
+        exchange_frames,
+        wait_for_devices,
+        engage_cycle,
+        check_safety,
+        check_buttons,
+        hold_slave,
+        reindex,
+        position_force_cycle,
+        rate_force_cycle,
+        impact_cycle,
+        release_master,
+        record_fault,
+        clear_faults,
+    );
+
+    fn zero_efforts(&mut self, ctx: &mut runtime::machine::Ctx<'_, Event, ()>) -> runtime::machine::ActionResult {
+        if ctx.event() == Some(Event::Shutdown)
+            && let Ok(mut out) = self.0.out.lock()
+        {
+            let link = self.0.actions.io.link_counters();
+            *out = Some((self.0.actions.log.clone(), link));
+        }
+        super::teleop::teleop::Actions::zero_efforts(&mut self.0.actions, ctx)
+    }
+}
