@@ -126,7 +126,8 @@ impl LockClassifier {
     pub fn is_good(&self, report: &FrameReport) -> bool {
         !report.objects.is_empty()
             && report.objects.iter().all(|o| {
-                o.tracked && o.cameras.iter().map(|c| c.inliers).sum::<usize>() >= self.policy.min_inliers
+                o.tracked
+                    && o.cameras.iter().map(|c| c.inliers).sum::<usize>() >= self.policy.min_inliers
             })
     }
 
@@ -277,7 +278,9 @@ impl tracker::Actions for TrackerActions {
                     self.tracker.reset_object(i, *pose);
                 }
             }
-            TrackerInput::Poses(_) => return self.fail("Init-Pose: need exactly one pose per object"),
+            TrackerInput::Poses(_) => {
+                return self.fail("Init-Pose: need exactly one pose per object");
+            }
             _ => return self.fail("Init-Pose without a pose"),
         }
         self.classifier.reset();
