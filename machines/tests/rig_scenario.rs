@@ -128,3 +128,24 @@ fn runs_are_deterministic() {
     assert_eq!(behaviour(&a), behaviour(&b));
     assert_eq!(a.log.peak_force, b.log.peak_force);
 }
+
+#[test]
+fn a_replayed_candump_log_reproduces_the_recorded_run() {
+    let recorded = run(
+        &Scenario {
+            seconds: 1.5,
+            record_can: true,
+            ..Scenario::default()
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert!(!recorded.can_log.is_empty());
+    // Through the text format and back, as a log file would be.
+    let text = drivers::can::candump::format_log(&recorded.can_log);
+    let log = drivers::can::candump::parse_log(&text).unwrap();
+    let replayed = machines::rig::scenario::replay(log, Layout::Fd, 1.5).unwrap();
+    let behaviour = |o: &Outcome| o.trace.iter().map(|r| r.behaviour()).collect::<Vec<_>>();
+    assert_eq!(behaviour(&recorded).len(), behaviour(&replayed).len());
+    assert_eq!(behaviour(&recorded), behaviour(&replayed));
+}

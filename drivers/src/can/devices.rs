@@ -165,6 +165,11 @@ impl<B: CanBus> CanLink<B> {
         self.layout
     }
 
+    /// Bus `i` (0 for a single bus; 0 master side, 1 slave side when split).
+    pub fn bus_mut(&mut self, i: usize) -> &mut B {
+        &mut self.buses[i]
+    }
+
     fn bus_for(&mut self, frame_id: u32) -> &mut B {
         let i = match (self.buses.len(), segment(frame_id)) {
             (2, Some(Segment::Slave)) => 1,

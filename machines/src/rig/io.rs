@@ -23,6 +23,10 @@ pub trait RigIo: Send {
     fn distance_to_contact(&self) -> Option<(f64, f64)>;
     /// The link's running fault counts.
     fn link_counters(&self) -> LinkCounters;
+    /// The CAN frames logged so far, when the link logs them.
+    fn take_can_log(&mut self) -> Vec<drivers::can::candump::LogEntry> {
+        Vec::new()
+    }
 }
 
 /// The simulated rig on a virtual CAN bus.

@@ -7,7 +7,8 @@
 
 use super::io::{RigIo, SimCanRig};
 use super::teleop::{Event, Machine, TeleopActions, TeleopConfig, TeleopLog};
-use drivers::can::{Faults, Layout};
+use drivers::can::candump::{LogEntry, Replay};
+use drivers::can::{CanLink, Faults, Layout};
 use drivers::sim::{OperatorScript, RigConfig, SimFaults};
 use runtime::{Process, Sim, StopMode, Timer, TraceRecord, Tracer};
 use std::sync::{Arc, Mutex};
@@ -35,6 +36,8 @@ pub struct Scenario {
     pub layout: Layout,
     pub operator: OperatorScript,
     pub injections: Vec<(f64, Injection)>,
+    /// Log every CAN frame (candump format) into the outcome.
+    pub record_can: bool,
 }
 
 impl Default for Scenario {
@@ -52,6 +55,7 @@ impl Default for Scenario {
                 taps: 5,
             },
             injections: Vec::new(),
+            record_can: false,
         }
     }
 }
@@ -96,6 +100,9 @@ impl RigIo for ScheduledRig {
     fn link_counters(&self) -> drivers::can::LinkCounters {
         self.rig.link_counters()
     }
+    fn take_can_log(&mut self) -> Vec<LogEntry> {
+        self.rig.bus.take_log()
+    }
 }
 
 /// A state change of the supervisor.
@@ -120,13 +127,19 @@ pub struct Outcome {
     pub latency_ns: (u64, u64, u64),
     #[serde(skip)]
     pub trace: Vec<TraceRecord>,
+    /// Every frame on the bus, when the scenario recorded them.
+    #[serde(skip)]
+    pub can_log: Vec<LogEntry>,
 }
 
 /// Shares the actions' log with the caller while the machine owns them.
 struct Shared<IO: RigIo> {
     actions: TeleopActions<IO>,
-    out: Arc<Mutex<Option<(TeleopLog, drivers::can::LinkCounters)>>>,
+    out: Arc<Mutex<Option<Handed>>>,
 }
+
+/// What the machine hands back when it shuts down.
+type Handed = (TeleopLog, drivers::can::LinkCounters, Vec<LogEntry>);
 
 /// Run `scenario`. `progress` is called about ten times per simulated second
 /// with the simulated time.
@@ -151,6 +164,79 @@ pub fn run(scenario: &Scenario, mut progress: impl FnMut(f64)) -> Result<Outcome
         rig: SimCanRig::new(config, scenario.layout),
         pending,
     };
+    if scenario.record_can {
+        io.rig.bus.start_log("vcan0");
+    }
+    drive(io, teleop, scenario.seconds, progress)
+}
+
+/// Replay a recorded run's device frames (`log`, as [`Outcome::can_log`]
+/// holds it) into the same supervisor, with no simulated devices: the frames
+/// the controller receives are the recorded ones.
+pub fn replay(log: Vec<LogEntry>, layout: Layout, seconds: f64) -> Result<Outcome, String> {
+    let config = RigConfig::default();
+    let teleop = TeleopConfig {
+        puma: config.puma.clone(),
+        master: config.master.clone(),
+        ..TeleopConfig::default()
+    };
+    let leg_mid = drivers::sim::MasterArm::at_home(config.master).legs();
+    let devices_only = |id: u32| drivers::can::map::segment(id).is_some() && !is_command(id);
+    let io = ReplayRig {
+        link: CanLink::single(Replay::filtered(log, devices_only), layout, leg_mid),
+        time: 0.0,
+    };
+    drive(io, teleop, seconds, |_| {})
+}
+
+fn is_command(id: u32) -> bool {
+    use drivers::can::map::id;
+    matches!(
+        id,
+        id::MASTER_CMD_A | id::MASTER_CMD_B | id::SLAVE_CMD_A | id::SLAVE_CMD_B | id::MASTER_CMD_FD | id::SLAVE_CMD_FD
+    )
+}
+
+/// The controller's link over a recorded log.
+struct ReplayRig {
+    link: CanLink<Replay>,
+    time: f64,
+}
+
+impl RigIo for ReplayRig {
+    fn exchange(&mut self) -> Vec<drivers::can::LinkEvent> {
+        let _ = self.link.begin_cycle();
+        self.time += 1e-3;
+        self.link.bus_mut(0).advance_to(self.time);
+        self.link.receive(self.time)
+    }
+    fn master(&mut self) -> &mut dyn drivers::MasterDevice {
+        &mut self.link.master
+    }
+    fn slave(&mut self) -> &mut dyn drivers::SlaveDevice {
+        &mut self.link.slave
+    }
+    fn sensor(&mut self) -> &mut dyn drivers::ForceTorqueSensor {
+        &mut self.link.sensor
+    }
+    fn time(&self) -> f64 {
+        self.time
+    }
+    fn distance_to_contact(&self) -> Option<(f64, f64)> {
+        None
+    }
+    fn link_counters(&self) -> drivers::can::LinkCounters {
+        self.link.counters()
+    }
+}
+
+/// Run the teleop supervisor over `io` for `seconds` of virtual time.
+fn drive<IO: RigIo + 'static>(
+    io: IO,
+    teleop: TeleopConfig,
+    seconds: f64,
+    mut progress: impl FnMut(f64),
+) -> Result<Outcome, String> {
     let out = Arc::new(Mutex::new(None));
     let shared = Shared {
         actions: TeleopActions::new(io, teleop),
@@ -164,7 +250,7 @@ pub fn run(scenario: &Scenario, mut progress: impl FnMut(f64)) -> Result<Outcome
             .timer(Timer::every(period, Event::Tick, ()))
             .tracer(&tracer),
     );
-    let total = Duration::from_secs_f64(scenario.seconds.max(0.0));
+    let total = Duration::from_secs_f64(seconds.max(0.0));
     let chunk = Duration::from_millis(100);
     let mut t = Duration::ZERO;
     while t < total {
@@ -179,7 +265,7 @@ pub fn run(scenario: &Scenario, mut progress: impl FnMut(f64)) -> Result<Outcome
     let reports = sim.shutdown(StopMode::Drain);
     let _ = reports;
     let trace = tracer.records_of("teleop");
-    let (log, link) = out
+    let (log, link, can_log) = out
         .lock()
         .map_err(|_| "the teleop log was poisoned".to_string())?
         .take()
@@ -197,7 +283,7 @@ pub fn run(scenario: &Scenario, mut progress: impl FnMut(f64)) -> Result<Outcome
     let final_state = trace.last().map(|r| r.to.to_string()).unwrap_or_default();
     let latency = &metrics.dispatch_latency;
     Ok(Outcome {
-        seconds: scenario.seconds,
+        seconds,
         final_state,
         dispatches: trace.len() as u64,
         state_changes,
@@ -209,6 +295,7 @@ pub fn run(scenario: &Scenario, mut progress: impl FnMut(f64)) -> Result<Outcome
             latency.max(),
         ),
         trace,
+        can_log,
     })
 }
 
@@ -249,7 +336,8 @@ impl<IO: RigIo> super::teleop::teleop::Actions for SharedActions<IO> {
             && let Ok(mut out) = self.0.out.lock()
         {
             let link = self.0.actions.io.link_counters();
-            *out = Some((self.0.actions.log.clone(), link));
+            let can = self.0.actions.io.take_can_log();
+            *out = Some((self.0.actions.log.clone(), link, can));
         }
         super::teleop::teleop::Actions::zero_efforts(&mut self.0.actions, ctx)
     }
