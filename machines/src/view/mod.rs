@@ -11,12 +11,12 @@
 //! [`ViewActions::displayed`], or a [`ViewFrame`] board published on every
 //! change ([`ViewActions::with_board`]).
 
+use ::view::display_filter::{DEFAULT_BANDWIDTH_HZ, FilterError, PoseFilter};
+use ::view::viewpoint::{CameraMove, MappingConfig, ViewPair};
 use nalgebra::Isometry3;
 use runtime::board::BoardWriter;
 use runtime::machine::{ActionError, ActionResult, Ctx};
 use std::collections::BTreeMap;
-use ::view::display_filter::{FilterError, PoseFilter, DEFAULT_BANDWIDTH_HZ};
-use ::view::viewpoint::{CameraMove, MappingConfig, ViewPair};
 
 fsm_macros::machine!("fsm/view.fsm");
 
@@ -199,10 +199,10 @@ impl<L: TeleopLink> self::view::Actions for ViewActions<L> {
         };
         let (b, period) = (self.config.display_bandwidth, self.config.tracker_period);
         for o in objects {
-            let filter = self
-                .filters
-                .entry(o.name.clone())
-                .or_insert_with(|| PoseFilter::from_bandwidth(b, period).unwrap_or_else(|_| PoseFilter::from_tau(0.0, period)));
+            let filter = self.filters.entry(o.name.clone()).or_insert_with(|| {
+                PoseFilter::from_bandwidth(b, period)
+                    .unwrap_or_else(|_| PoseFilter::from_tau(0.0, period))
+            });
             let shown = filter.step(&o.pose);
             self.displayed.insert(o.name.clone(), shown);
         }

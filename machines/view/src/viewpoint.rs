@@ -172,7 +172,8 @@ impl Default for MappingConfig {
 /// to `max` in magnitude (vector form: along `x`'s direction).
 fn shape(x: &Vector3<f64>, db: f64, gain: f64, max: f64) -> Vector3<f64> {
     let n = x.norm();
-    if !(n > db) {
+    // Also no motion from a non-finite displacement.
+    if !n.is_finite() || n <= db {
         return Vector3::zeros();
     }
     let speed = (gain * (n - db)).min(max);
