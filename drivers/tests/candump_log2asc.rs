@@ -3,7 +3,7 @@
 //! skips with a note when `log2asc` is missing.
 
 use drivers::can::candump::{format_log, parse_log};
-use drivers::can::map::{encode, Buttons, Layout, Message};
+use drivers::can::map::{Buttons, Layout, Message, encode};
 use drivers::can::{CanBus, VirtualBus};
 use std::process::Command;
 
@@ -73,22 +73,31 @@ fn logs_parse_back_and_convert_with_log2asc() {
         std::fs::create_dir_all(&dir).unwrap();
         let log = dir.join("run.log");
         std::fs::write(&log, &text).unwrap();
-        let out = match Command::new("log2asc").arg("-I").arg(&log).arg("vcan0").output() {
+        let out = match Command::new("log2asc")
+            .arg("-I")
+            .arg(&log)
+            .arg("vcan0")
+            .output()
+        {
             Ok(out) => out,
             Err(e) => {
                 // CI must run this check: fail loudly there.
-                assert!(std::env::var_os("CI").is_none(), "log2asc not available in CI: {e}");
+                assert!(
+                    std::env::var_os("CI").is_none(),
+                    "log2asc not available in CI: {e}"
+                );
                 eprintln!("note: log2asc not installed ({e}); skipping the can-utils check");
                 return;
             }
         };
-        assert!(out.status.success(), "log2asc failed: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "log2asc failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let asc = String::from_utf8_lossy(&out.stdout);
         // One ASC line per frame, after the header.
-        let frame_lines = asc
-            .lines()
-            .filter(|l| l.contains(" Rx "))
-            .count();
+        let frame_lines = asc.lines().filter(|l| l.contains(" Rx ")).count();
         assert_eq!(frame_lines, entries.len(), "{asc}");
         if layout == Layout::Fd {
             assert!(asc.contains("CANFD"), "{asc}");

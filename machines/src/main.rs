@@ -13,7 +13,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "rig", version, about = "The teleoperation rig's supervisor (simulated rig by default)")]
+#[command(
+    name = "rig",
+    version,
+    about = "The teleoperation rig's supervisor (simulated rig by default)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -80,7 +84,12 @@ fn run_default(args: &RunArgs) -> Result<(), String> {
     );
     let total = scenario.seconds.max(1e-9);
     let outcome = scenario::run(&scenario, |t| {
-        eprint!("\r  simulating {:5.1} / {:.1} s [{:3.0}%]", t, total, 100.0 * t / total);
+        eprint!(
+            "\r  simulating {:5.1} / {:.1} s [{:3.0}%]",
+            t,
+            total,
+            100.0 * t / total
+        );
         let _ = std::io::stderr().flush();
     })?;
     eprintln!();

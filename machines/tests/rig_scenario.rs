@@ -4,7 +4,7 @@
 use drivers::Buttons;
 use drivers::can::{Faults, Layout};
 use drivers::sim::SimFaults;
-use machines::rig::scenario::{run, Injection, Outcome, Scenario};
+use machines::rig::scenario::{Injection, Outcome, Scenario, run};
 
 fn short(injections: Vec<(f64, Injection)>) -> Outcome {
     let scenario = Scenario {
@@ -29,7 +29,11 @@ fn the_default_scenario_teleoperates_and_taps_without_faults() {
     assert_eq!(o.log.cycles, 2500);
     // The taps reach the table: a contact force, reflected to the master.
     assert!(o.log.peak_force > 1.0, "peak force {}", o.log.peak_force);
-    assert!(o.log.peak_reflected > 0.1, "peak reflected {}", o.log.peak_reflected);
+    assert!(
+        o.log.peak_reflected > 0.1,
+        "peak reflected {}",
+        o.log.peak_reflected
+    );
     assert_eq!(o.link.missing, 0);
 }
 
@@ -53,7 +57,12 @@ fn both_frame_layouts_give_the_same_supervision() {
         |_| {},
     )
     .unwrap();
-    let states = |o: &Outcome| o.state_changes.iter().map(|c| (c.to.clone(), (c.t * 1e3).round() as i64)).collect::<Vec<_>>();
+    let states = |o: &Outcome| {
+        o.state_changes
+            .iter()
+            .map(|c| (c.to.clone(), (c.t * 1e3).round() as i64))
+            .collect::<Vec<_>>()
+    };
     assert_eq!(states(&classic), states(&fd));
 }
 
@@ -79,7 +88,11 @@ fn releasing_the_deadman_holds_the_slave_in_the_same_cycle() {
         .iter()
         .find(|r| r.event.as_deref() == Some("Deadman-Released") && r.to == "Idle")
         .expect("the release step is traced");
-    assert!(leaving.actions.iter().any(|a| a == "Hold-Slave"), "{:?}", leaving.actions);
+    assert!(
+        leaving.actions.iter().any(|a| a == "Hold-Slave"),
+        "{:?}",
+        leaving.actions
+    );
     assert_eq!(o.final_state, "Idle");
 }
 
@@ -93,7 +106,11 @@ fn a_silent_device_reaches_the_safe_hold_within_three_cycles() {
     let hold = first_entry(&o, "Safe-Hold").expect("safe hold");
     assert!(hold > 1.0 && hold <= 1.0 + 0.0045, "safe hold at {hold}");
     assert_eq!(o.final_state, "Safe-Hold");
-    assert!(o.log.faults.iter().any(|f| f.contains("Device-Silent")), "{:?}", o.log.faults);
+    assert!(
+        o.log.faults.iter().any(|f| f.contains("Device-Silent")),
+        "{:?}",
+        o.log.faults
+    );
 }
 
 #[test]
@@ -116,7 +133,11 @@ fn frame_loss_on_the_bus_exercises_the_fault_path() {
     };
     let o = short(vec![(1.0, Injection::Bus(lossy))]);
     assert!(o.link.missing > 0);
-    assert!(first_entry(&o, "Safe-Hold").is_some(), "{:?}", o.state_changes);
+    assert!(
+        first_entry(&o, "Safe-Hold").is_some(),
+        "{:?}",
+        o.state_changes
+    );
     assert!(o.log.faults.iter().any(|f| f.contains("Device-Silent")));
 }
 

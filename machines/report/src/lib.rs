@@ -76,6 +76,9 @@ pub struct Plot {
 
 const FONT: &str = "sans-serif";
 
+/// An axis range `(low, high)`.
+type Range = (f64, f64);
+
 fn register_embedded_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
@@ -153,7 +156,7 @@ impl Plot {
     }
 
     /// The data range `((x0, x1), (y0, y1))` over every finite point, padded.
-    fn ranges(&self) -> Result<((f64, f64), (f64, f64)), PlotError> {
+    fn ranges(&self) -> Result<(Range, Range), PlotError> {
         let finite = self
             .series
             .iter()

@@ -4,7 +4,10 @@
 //! [`SimCanRig`] is the default: the simulated rig's devices as nodes on a
 //! virtual CAN bus, reached through [`CanLink`] exactly as the real rig is.
 
-use drivers::can::{BusError, CanLink, Faults, Layout, LinkCounters, LinkEvent, SimCanDevices, VirtualBus, VirtualNode};
+use drivers::can::{
+    BusError, CanLink, Faults, Layout, LinkCounters, LinkEvent, SimCanDevices, VirtualBus,
+    VirtualNode,
+};
 use drivers::sim::{RigConfig, SimFaults, SimRig};
 use drivers::{ForceTorqueSensor, MasterDevice, SlaveDevice};
 

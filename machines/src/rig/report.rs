@@ -10,7 +10,8 @@ pub fn write(outcome: &Outcome, dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     report::write_json(dir.join("summary.json"), outcome).map_err(|e| e.to_string())?;
     let trace: String = outcome.trace.iter().map(|r| r.to_json() + "\n").collect();
-    std::fs::write(dir.join("trace.jsonl"), trace).map_err(|e| format!("cannot write trace.jsonl: {e}"))?;
+    std::fs::write(dir.join("trace.jsonl"), trace)
+        .map_err(|e| format!("cannot write trace.jsonl: {e}"))?;
     let samples = &outcome.log.samples;
     if !samples.is_empty() {
         let mm = |v: f64| v * 1e3;
@@ -18,14 +19,20 @@ pub fn write(outcome: &Outcome, dir: &Path) -> Result<(), String> {
             .x_label("t [s]")
             .y_label("z [mm]")
             .line("measured", samples.iter().map(|s| (s.t, mm(s.z))).collect())
-            .dashed("commanded", samples.iter().map(|s| (s.t, mm(s.z_command))).collect())
+            .dashed(
+                "commanded",
+                samples.iter().map(|s| (s.t, mm(s.z_command))).collect(),
+            )
             .save_png(dir.join("teleop_height.png"))
             .map_err(|e| e.to_string())?;
         Plot::new("Wrist force and force reflected to the master")
             .x_label("t [s]")
             .y_label("|F| [N]")
             .line("wrist", samples.iter().map(|s| (s.t, s.force)).collect())
-            .line("reflected", samples.iter().map(|s| (s.t, s.reflected)).collect())
+            .line(
+                "reflected",
+                samples.iter().map(|s| (s.t, s.reflected)).collect(),
+            )
             .save_png(dir.join("teleop_force.png"))
             .map_err(|e| e.to_string())?;
     }
@@ -65,7 +72,10 @@ pub fn summary_text(outcome: &Outcome) -> String {
         s += &format!("  {:7.3} s  {:<16} {} -> {}\n", c.t, c.event, c.from, c.to);
     }
     if outcome.state_changes.len() > 12 {
-        s += &format!("  ... {} more in trace.jsonl\n", outcome.state_changes.len() - 12);
+        s += &format!(
+            "  ... {} more in trace.jsonl\n",
+            outcome.state_changes.len() - 12
+        );
     }
     if log.faults.is_empty() {
         s += "faults: none\n";

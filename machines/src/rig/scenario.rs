@@ -193,7 +193,12 @@ fn is_command(id: u32) -> bool {
     use drivers::can::map::id;
     matches!(
         id,
-        id::MASTER_CMD_A | id::MASTER_CMD_B | id::SLAVE_CMD_A | id::SLAVE_CMD_B | id::MASTER_CMD_FD | id::SLAVE_CMD_FD
+        id::MASTER_CMD_A
+            | id::MASTER_CMD_B
+            | id::SLAVE_CMD_A
+            | id::SLAVE_CMD_B
+            | id::MASTER_CMD_FD
+            | id::SLAVE_CMD_FD
     )
 }
 
@@ -331,7 +336,10 @@ impl<IO: RigIo> super::teleop::teleop::Actions for SharedActions<IO> {
         clear_faults,
     );
 
-    fn zero_efforts(&mut self, ctx: &mut runtime::machine::Ctx<'_, Event, ()>) -> runtime::machine::ActionResult {
+    fn zero_efforts(
+        &mut self,
+        ctx: &mut runtime::machine::Ctx<'_, Event, ()>,
+    ) -> runtime::machine::ActionResult {
         if ctx.event() == Some(Event::Shutdown)
             && let Ok(mut out) = self.0.out.lock()
         {

@@ -9,7 +9,9 @@
 use super::io::RigIo;
 use drivers::can::LinkEvent;
 use drivers::{Buttons, SilenceMonitor};
-use force_reflection::{ApproachBrake, BackwardConfig, CycleInput, ForwardConfig, RateMode, TeleopCycle};
+use force_reflection::{
+    ApproachBrake, BackwardConfig, CycleInput, ForwardConfig, RateMode, TeleopCycle,
+};
 use kinematics::{Joints, Puma560, StewartPlatform};
 use nalgebra::{Isometry3, Vector6};
 use runtime::machine::{ActionError, ActionResult, Ctx};
@@ -123,7 +125,9 @@ impl<IO: RigIo> TeleopActions<IO> {
     /// An action failure: the detail goes to the log, the machine gets the
     /// static message (and raises its Exception event).
     fn err(&mut self, what: &'static str, e: impl std::fmt::Display) -> ActionError {
-        self.log.faults.push(format!("{:.3} s: {what}: {e}", self.io.time()));
+        self.log
+            .faults
+            .push(format!("{:.3} s: {what}: {e}", self.io.time()));
         ActionError::new(what)
     }
 
@@ -143,8 +147,12 @@ impl<IO: RigIo> TeleopActions<IO> {
         if every == 0 || !self.log.cycles.is_multiple_of(every) {
             return;
         }
-        let Ok(s) = self.io.slave().read() else { return };
-        let Ok(w) = self.io.sensor().read() else { return };
+        let Ok(s) = self.io.slave().read() else {
+            return;
+        };
+        let Ok(w) = self.io.sensor().read() else {
+            return;
+        };
         let z = self.config.puma.forward(&s.joints).translation.z;
         self.log.samples.push(Sample {
             t: self.io.time(),
@@ -156,9 +164,17 @@ impl<IO: RigIo> TeleopActions<IO> {
     }
 
     /// Run the position-force cycle with the slave command shaped by `shape`.
-    fn teleop_cycle(&mut self, shape: impl FnOnce(&mut Self, Isometry3<f64>) -> Isometry3<f64>) -> ActionResult {
-        let input = self.input().map_err(|e| self.err("device read failed", e))?;
-        let cycle = self.cycle.as_mut().ok_or(ActionError::new("no teleop cycle engaged"))?;
+    fn teleop_cycle(
+        &mut self,
+        shape: impl FnOnce(&mut Self, Isometry3<f64>) -> Isometry3<f64>,
+    ) -> ActionResult {
+        let input = self
+            .input()
+            .map_err(|e| self.err("device read failed", e))?;
+        let cycle = self
+            .cycle
+            .as_mut()
+            .ok_or(ActionError::new("no teleop cycle engaged"))?;
         let stepped = cycle.step(&input);
         let out = stepped.map_err(|e| self.err("teleop cycle failed", e))?;
         let command = shape(self, out.slave_command);
@@ -213,7 +229,9 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
     }
 
     fn engage_cycle(&mut self, _ctx: &mut C<'_>) -> ActionResult {
-        let input = self.input().map_err(|e| self.err("device read failed", e))?;
+        let input = self
+            .input()
+            .map_err(|e| self.err("device read failed", e))?;
         let c = &self.config;
         let cycle = TeleopCycle::new(
             c.forward,
@@ -252,7 +270,9 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
     }
 
     fn check_buttons(&mut self, ctx: &mut C<'_>) -> ActionResult {
-        let Ok(m) = self.io.master().read() else { return Ok(()) };
+        let Ok(m) = self.io.master().read() else {
+            return Ok(());
+        };
         let (was, now) = (self.buttons, m.buttons);
         self.buttons = now;
         if was.deadman && !now.deadman {
@@ -271,7 +291,9 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
         let hold = match self.hold {
             Some(q) => q,
             None => {
-                let Ok(s) = self.io.slave().read() else { return Ok(()) };
+                let Ok(s) = self.io.slave().read() else {
+                    return Ok(());
+                };
                 self.hold = Some(s.joints);
                 s.joints
             }
@@ -283,7 +305,9 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
     }
 
     fn reindex(&mut self, _ctx: &mut C<'_>) -> ActionResult {
-        let input = self.input().map_err(|e| self.err("device read failed", e))?;
+        let input = self
+            .input()
+            .map_err(|e| self.err("device read failed", e))?;
         if let Some(c) = self.cycle.as_mut() {
             // The master's forward kinematics at its current legs first.
             let _ = c.step(&input);
@@ -302,7 +326,10 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
     fn rate_force_cycle(&mut self, _ctx: &mut C<'_>) -> ActionResult {
         let period = self.config.period_s;
         self.teleop_cycle(|me, _position_command| {
-            let master = me.cycle.as_ref().map_or_else(Isometry3::identity, |c| c.master_pose());
+            let master = me
+                .cycle
+                .as_ref()
+                .map_or_else(Isometry3::identity, |c| c.master_pose());
             let origin = *me.rate_origin.get_or_insert(master);
             let pose = match me.rate_pose {
                 Some(p) => p,
@@ -326,7 +353,10 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
         let mut reached = false;
         let result = self.teleop_cycle(|me, mut command| {
             if let (Some((distance, sigma)), Some(prev_z)) = (estimate, me.last_command_z) {
-                let limit = me.config.brake.speed_limit(me.config.approach_speed, distance, sigma);
+                let limit = me
+                    .config
+                    .brake
+                    .speed_limit(me.config.approach_speed, distance, sigma);
                 let lowest = prev_z - limit * period;
                 if command.translation.z < lowest {
                     command.translation.z = lowest;
@@ -350,7 +380,9 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
 
     fn record_fault(&mut self, ctx: &mut C<'_>) -> ActionResult {
         let what = ctx.event().map_or("unknown", |e| e.name());
-        self.log.faults.push(format!("{:.3} s: {what}", self.io.time()));
+        self.log
+            .faults
+            .push(format!("{:.3} s: {what}", self.io.time()));
         Ok(())
     }
 

@@ -280,3 +280,5 @@ fn summarise(models: &[PathBuf], cameras: usize, reports: &[FrameReport]) -> Tra
 
 #[cfg(test)]
 mod tests;
+
+pub mod supervisor;
