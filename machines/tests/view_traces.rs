@@ -38,10 +38,10 @@ fn scenarios() -> Vec<Scenario> {
                 events,
                 expected: Vec::new(),
             });
-        } else if line.starts_with('{') {
-            if let Some(s) = out.last_mut() {
-                s.expected.push(line.to_string());
-            }
+        } else if line.starts_with('{')
+            && let Some(s) = out.last_mut()
+        {
+            s.expected.push(line.to_string());
         }
     }
     out

@@ -143,7 +143,7 @@ type Handed = (TeleopLog, drivers::can::LinkCounters, Vec<LogEntry>);
 
 /// Run `scenario`. `progress` is called about ten times per simulated second
 /// with the simulated time.
-pub fn run(scenario: &Scenario, mut progress: impl FnMut(f64)) -> Result<Outcome, String> {
+pub fn run(scenario: &Scenario, progress: impl FnMut(f64)) -> Result<Outcome, String> {
     let mut config = RigConfig {
         seed: scenario.seed,
         operator: scenario.operator.clone(),

@@ -235,7 +235,7 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
         let c = &self.config;
         let cycle = TeleopCycle::new(
             c.forward,
-            c.backward.clone(),
+            c.backward,
             c.master.clone(),
             c.puma.clone(),
             &input.legs,
