@@ -51,12 +51,9 @@ pub fn summary_text(outcome: &Outcome) -> String {
         "peak wrist force {:.1} N, peak reflected force {:.1} N\n",
         log.peak_force, log.peak_reflected
     );
-    let (p50, p99, max) = outcome.latency_ns;
     s += &format!(
-        "tick dispatch latency p50 {:.1} us, p99 {:.1} us, max {:.1} us\n",
-        p50 as f64 / 1e3,
-        p99 as f64 / 1e3,
-        max as f64 / 1e3
+        "{:.1} us of wall-clock time per control cycle (supervisor, numerics, CAN, simulated physics)\n",
+        outcome.wall_us_per_cycle
     );
     let l = &outcome.link;
     s += &format!(

@@ -123,8 +123,11 @@ pub struct Outcome {
     pub state_changes: Vec<StateChange>,
     pub log: TeleopLog,
     pub link: drivers::can::LinkCounters,
-    /// Dispatch latency of the tick, ns (p50, p99, max), as measured on this machine.
-    pub latency_ns: (u64, u64, u64),
+    /// Wall-clock time per control cycle on this machine, microseconds: the
+    /// whole loop (supervisor dispatch, numerics, CAN encode/decode and the
+    /// simulated physics). The scheduler's own latency histogram is in
+    /// virtual time, where a dispatch takes none.
+    pub wall_us_per_cycle: f64,
     #[serde(skip)]
     pub trace: Vec<TraceRecord>,
     /// Every frame on the bus, when the scenario recorded them.
@@ -258,15 +261,16 @@ fn drive<IO: RigIo + 'static>(
     let total = Duration::from_secs_f64(seconds.max(0.0));
     let chunk = Duration::from_millis(100);
     let mut t = Duration::ZERO;
+    let started = std::time::Instant::now();
     while t < total {
         t = (t + chunk).min(total);
         sim.run_until(t);
         progress(t.as_secs_f64());
     }
+    let wall = started.elapsed().as_secs_f64();
     // Ask the machine for its log through its own mailbox, then stop.
     let _ = address.post(Event::Shutdown, ());
     sim.settle();
-    let metrics = address.metrics();
     let reports = sim.shutdown(StopMode::Drain);
     let _ = reports;
     let trace = tracer.records_of("teleop");
@@ -285,8 +289,8 @@ fn drive<IO: RigIo + 'static>(
             to: r.to.to_string(),
         })
         .collect();
+    let cycles = log.cycles;
     let final_state = trace.last().map(|r| r.to.to_string()).unwrap_or_default();
-    let latency = &metrics.dispatch_latency;
     Ok(Outcome {
         seconds,
         final_state,
@@ -294,11 +298,7 @@ fn drive<IO: RigIo + 'static>(
         state_changes,
         log,
         link,
-        latency_ns: (
-            latency.value_at_quantile(0.5),
-            latency.value_at_quantile(0.99),
-            latency.max(),
-        ),
+        wall_us_per_cycle: wall * 1e6 / (cycles.max(1) as f64),
         trace,
         can_log,
     })
