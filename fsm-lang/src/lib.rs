@@ -52,10 +52,15 @@ fn lossy(source: &[u8]) -> String {
     String::from_utf8_lossy(source).into_owned()
 }
 
-/// Parse only: bytes -> syntax tree, with the parse diagnostics.
-pub fn parse(file_name: &str, source: &[u8]) -> Parsed {
+/// Bytes -> syntax tree, then `then` (the later stages) on the tree; every
+/// stage's diagnostics collected, sorted, in one [`Diagnostics`].
+fn front<T>(
+    file_name: &str,
+    source: &[u8],
+    then: impl FnOnce(syntax::ast::File, &mut Vec<Diagnostic>) -> Option<T>,
+) -> (Option<T>, Diagnostics) {
     let mut diags = Vec::new();
-    let file = match syntax::text_of(source) {
+    let out = match syntax::text_of(source) {
         syntax::Text::NotText(at, why) => {
             diags.push(
                 Diagnostic::new(
@@ -67,41 +72,30 @@ pub fn parse(file_name: &str, source: &[u8]) -> Parsed {
             );
             None
         }
-        syntax::Text::Ok(text, cut) => syntax::parse_text(text, cut, &mut diags),
+        syntax::Text::Ok(text, cut) => {
+            syntax::parse_text(text, cut, &mut diags).and_then(|file| then(file, &mut diags))
+        }
     };
     let mut diagnostics = Diagnostics::new(file_name, lossy(source));
     for d in diags {
         diagnostics.push(d);
     }
     diagnostics.sort();
+    (out, diagnostics)
+}
+
+/// Parse only: bytes -> syntax tree, with the parse diagnostics.
+pub fn parse(file_name: &str, source: &[u8]) -> Parsed {
+    let (file, diagnostics) = front(file_name, source, |file, _| Some(file));
     Parsed { file, diagnostics }
 }
 
 /// The whole front end: parse, lower, check. Bytes in, because input that is
 /// not text is a diagnostic, not a crash.
 pub fn compile(file_name: &str, source: &[u8]) -> Compiled {
-    let mut diags = Vec::new();
-    let machine = match syntax::text_of(source) {
-        syntax::Text::NotText(at, why) => {
-            diags.push(
-                Diagnostic::new(
-                    Code::NotText,
-                    "the file is not text",
-                    Label::new(Span::new(at, at + 1), why),
-                )
-                .with_note(".fsm files are UTF-8 (or ASCII) text"),
-            );
-            None
-        }
-        syntax::Text::Ok(text, cut) => syntax::parse_text(text, cut, &mut diags)
-            .and_then(|file| lower::lower(&file, &mut diags))
-            .inspect(|m| check::check(m, &mut diags)),
-    };
-    let mut diagnostics = Diagnostics::new(file_name, lossy(source));
-    for d in diags {
-        diagnostics.push(d);
-    }
-    diagnostics.sort();
+    let (machine, diagnostics) = front(file_name, source, |file, diags| {
+        lower::lower(&file, diags).inspect(|m| check::check(m, diags))
+    });
     let machine = machine.filter(|_| !diagnostics.has_errors());
     Compiled {
         machine,
