@@ -32,6 +32,17 @@ pub trait RigIo: Send {
     }
 }
 
+/// A fault injected at a time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Injection {
+    /// Devices go silent (or come back).
+    Devices(SimFaults),
+    /// Loss, delay and jitter on the bus.
+    Bus(Faults),
+    /// The master reports these buttons instead of the operator's (`None`: the operator's again).
+    Buttons(Option<drivers::Buttons>),
+}
+
 /// The simulated rig on a virtual CAN bus.
 pub struct SimCanRig {
     pub bus: VirtualBus,
@@ -39,6 +50,8 @@ pub struct SimCanRig {
     pub devices: SimCanDevices,
     /// Standard deviation of the simulated tracker's distance estimate (m).
     pub tracker_sigma: f64,
+    /// Injections still to come, in time order.
+    pending: Vec<(f64, Injection)>,
 }
 
 impl SimCanRig {
@@ -53,6 +66,25 @@ impl SimCanRig {
             link,
             devices,
             tracker_sigma: 0.002,
+            pending: Vec::new(),
+        }
+    }
+
+    /// Apply `injections` (time in s, any order) when the rig reaches them.
+    pub fn schedule(&mut self, mut injections: Vec<(f64, Injection)>) {
+        injections.sort_by(|a, b| a.0.total_cmp(&b.0));
+        self.pending = injections;
+    }
+
+    fn apply_due(&mut self) {
+        let t = self.time();
+        let due = self.pending.iter().take_while(|(at, _)| *at <= t).count();
+        for (_, inj) in self.pending.drain(..due).collect::<Vec<_>>() {
+            match inj {
+                Injection::Devices(f) => self.set_device_faults(f),
+                Injection::Bus(f) => self.set_bus_faults(f),
+                Injection::Buttons(b) => self.devices.buttons_override = b,
+            }
         }
     }
 
@@ -69,6 +101,7 @@ impl SimCanRig {
 
 impl RigIo for SimCanRig {
     fn exchange(&mut self) -> Vec<LinkEvent> {
+        self.apply_due();
         let mut events = Vec::new();
         if let Err(e) = self.link.begin_cycle() {
             events.push(LinkEvent::Bus(BusError::Io(e.to_string())));
@@ -105,5 +138,9 @@ impl RigIo for SimCanRig {
 
     fn link_counters(&self) -> LinkCounters {
         self.link.counters()
+    }
+
+    fn take_can_log(&mut self) -> Vec<drivers::can::candump::LogEntry> {
+        self.bus.take_log()
     }
 }

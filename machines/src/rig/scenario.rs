@@ -8,8 +8,8 @@
 use super::io::{RigIo, SimCanRig};
 use super::teleop::{Event, Machine, TeleopActions, TeleopConfig, TeleopLog};
 use drivers::can::candump::{LogEntry, Replay};
-use drivers::can::{CanLink, Faults, Layout};
-use drivers::sim::{OperatorScript, RigConfig, SimFaults};
+use drivers::can::{CanLink, Layout};
+use drivers::sim::{OperatorScript, RigConfig};
 use runtime::{Process, Sim, StopMode, Timer, TraceRecord, Tracer};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -17,16 +17,7 @@ use std::time::Duration;
 /// How far below the tool's starting point the table is (m).
 pub const TABLE_BELOW_START: f64 = 0.003;
 
-/// A fault injected at a time.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Injection {
-    /// Devices go silent (or come back).
-    Devices(SimFaults),
-    /// Loss, delay and jitter on the bus.
-    Bus(Faults),
-    /// The master reports these buttons instead of the operator's (`None`: the operator's again).
-    Buttons(Option<drivers::Buttons>),
-}
+pub use super::io::Injection;
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -57,51 +48,6 @@ impl Default for Scenario {
             injections: Vec::new(),
             record_can: false,
         }
-    }
-}
-
-/// The rig's IO with the scenario's injections applied on time.
-struct ScheduledRig {
-    rig: SimCanRig,
-    pending: Vec<(f64, Injection)>,
-}
-
-impl RigIo for ScheduledRig {
-    fn exchange(&mut self) -> Vec<drivers::can::LinkEvent> {
-        let t = self.rig.time();
-        while let Some(&(at, inj)) = self.pending.first() {
-            if at > t {
-                break;
-            }
-            match inj {
-                Injection::Devices(f) => self.rig.set_device_faults(f),
-                Injection::Bus(f) => self.rig.set_bus_faults(f),
-                Injection::Buttons(b) => self.rig.devices.buttons_override = b,
-            }
-            self.pending.remove(0);
-        }
-        self.rig.exchange()
-    }
-    fn master(&mut self) -> &mut dyn drivers::MasterDevice {
-        self.rig.master()
-    }
-    fn slave(&mut self) -> &mut dyn drivers::SlaveDevice {
-        self.rig.slave()
-    }
-    fn sensor(&mut self) -> &mut dyn drivers::ForceTorqueSensor {
-        self.rig.sensor()
-    }
-    fn time(&self) -> f64 {
-        self.rig.time()
-    }
-    fn distance_to_contact(&self) -> Option<(f64, f64)> {
-        self.rig.distance_to_contact()
-    }
-    fn link_counters(&self) -> drivers::can::LinkCounters {
-        self.rig.link_counters()
-    }
-    fn take_can_log(&mut self) -> Vec<LogEntry> {
-        self.rig.bus.take_log()
     }
 }
 
@@ -161,14 +107,10 @@ pub fn run(scenario: &Scenario, progress: impl FnMut(f64)) -> Result<Outcome, St
         ..TeleopConfig::default()
     };
     teleop.backward.force_ratio = 0.5;
-    let mut pending = scenario.injections.clone();
-    pending.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let io = ScheduledRig {
-        rig: SimCanRig::new(config, scenario.layout),
-        pending,
-    };
+    let mut io = SimCanRig::new(config, scenario.layout);
+    io.schedule(scenario.injections.clone());
     if scenario.record_can {
-        io.rig.bus.start_log("vcan0");
+        io.bus.start_log("vcan0");
     }
     drive(io, teleop, scenario.seconds, progress)
 }
