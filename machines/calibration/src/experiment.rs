@@ -1,7 +1,9 @@
 //! The thesis's experiment (section 4.6) reproduced in simulation, as data:
 //! a Table 4.1 of intrinsics with standard deviations per world-point model,
-//! the focal length against the number of scene points (Figure 4.11) and the
-//! world-point movement vectors (Figure 4.14).
+//! the focal length against the number of scene points (Figure 4.11), every
+//! camera's focal lengths and principal point against the number of scene
+//! points (Figures 4.12 and 4.13), and the world-point movement vectors
+//! (Figure 4.14).
 
 use crate::bundle::Observation;
 use crate::error::CalibrationError;
@@ -47,6 +49,26 @@ pub struct FocalCurve {
     pub samples: Vec<(usize, f64, f64)>,
 }
 
+/// One calibration of a camera from the first `points` scene points.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct IntrinsicsSample {
+    pub points: usize,
+    /// `[fx, fy, u0, v0]`.
+    pub value: [f64; 4],
+    pub sigma: [f64; 4],
+}
+
+/// A camera's intrinsics against the number of scene points, one model
+/// (Figure 4.12 plots `fx, fy`, Figure 4.13 `u0, v0`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct IntrinsicsCurve {
+    pub model: String,
+    pub camera: usize,
+    pub samples: Vec<IntrinsicsSample>,
+    /// The true `[fx, fy, u0, v0]`.
+    pub truth: [f64; 4],
+}
+
 /// A world point's movement in the adjustment, beside its true error.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MovementVector {
@@ -84,6 +106,8 @@ pub struct ExperimentReport {
     pub points: usize,
     pub table: Vec<IntrinsicsRow>,
     pub focal_curves: Vec<FocalCurve>,
+    /// Every camera under every model (model-major, then camera).
+    pub intrinsic_curves: Vec<IntrinsicsCurve>,
     /// For the correlated model.
     pub movements: Vec<MovementVector>,
     pub summaries: Vec<ModelSummary>,
@@ -196,29 +220,52 @@ pub fn run(
                 .collect();
         }
     }
-    let mut focal_curves = Vec::new();
+    let mut intrinsic_curves = Vec::new();
     for model in thesis_models() {
-        let mut samples = Vec::new();
+        let mut curves: Vec<IntrinsicsCurve> = truth
+            .iter()
+            .enumerate()
+            .map(|(camera, t)| IntrinsicsCurve {
+                model: model.name().into(),
+                camera,
+                samples: Vec::new(),
+                truth: *t,
+            })
+            .collect();
         for &k in counts.iter().filter(|&&k| k >= 6 && k <= n) {
+            // A subset too small for some camera is left out of the curve.
             if let Ok(cal) = calibrate(&data.first_points(k), model, config) {
                 let b = &cal.bundle;
-                samples.push((
-                    k,
-                    b.cameras[curve_camera][0],
-                    b.camera_sigma(curve_camera, 0),
-                ));
+                for (j, curve) in curves.iter_mut().enumerate() {
+                    let c = &b.cameras[j];
+                    curve.samples.push(IntrinsicsSample {
+                        points: k,
+                        value: [c[0], c[1], c[2], c[3]],
+                        sigma: std::array::from_fn(|p| b.camera_sigma(j, p)),
+                    });
+                }
             }
         }
-        focal_curves.push(FocalCurve {
-            model: model.name().into(),
-            camera: curve_camera,
-            samples,
-        });
+        intrinsic_curves.extend(curves);
     }
+    let focal_curves = intrinsic_curves
+        .iter()
+        .filter(|c| c.camera == curve_camera)
+        .map(|c| FocalCurve {
+            model: c.model.clone(),
+            camera: curve_camera,
+            samples: c
+                .samples
+                .iter()
+                .map(|s| (s.points, s.value[0], s.sigma[0]))
+                .collect(),
+        })
+        .collect();
     Ok(ExperimentReport {
         points: n,
         table,
         focal_curves,
+        intrinsic_curves,
         movements,
         summaries,
         measured_world_rms_error,

@@ -1,8 +1,8 @@
 //! Writing the experiment's figures into a report directory: the Table 4.1
-//! Markdown, the whole report as JSON, and PNG plots of Figures 4.11 and 4.14
-//! (through the workspace's `report` crate).
+//! Markdown, the whole report as JSON, and PNG plots of Figures 4.11, 4.12,
+//! 4.13 and 4.14 (through the workspace's `report` crate).
 
-use crate::experiment::ExperimentReport;
+use crate::experiment::{ExperimentReport, IntrinsicsCurve};
 use std::path::{Path, PathBuf};
 
 /// Write the files; returns the paths written.
@@ -61,6 +61,18 @@ pub fn write_experiment(dir: &Path, rep: &ExperimentReport) -> Result<Vec<PathBu
         let png = dir.join("figure_4_11.png");
         plot.save_png(&png).map_err(|e| e.to_string())?;
         written.push(png);
+    }
+
+    for (name, figure, params) in [
+        ("figure_4_12.png", "Figure 4.12", [(0, "fx"), (1, "fy")]),
+        ("figure_4_13.png", "Figure 4.13", [(2, "u0"), (3, "v0")]),
+    ] {
+        let plots = parameter_panels(&rep.intrinsic_curves, figure, &params);
+        if !plots.is_empty() {
+            let png = dir.join(name);
+            report::save_panels_png(&png, &plots, 2).map_err(|e| e.to_string())?;
+            written.push(png);
+        }
     }
 
     if !rep.movements.is_empty() {
@@ -135,4 +147,107 @@ pub fn write_experiment(dir: &Path, rep: &ExperimentReport) -> Result<Vec<PathBu
         written.push(png);
     }
     Ok(written)
+}
+
+/// One panel per camera and parameter (rows: cameras; columns: `params`),
+/// each with a line per world-point model and the true value dashed: the
+/// thesis's Figures 4.12 (focal lengths) and 4.13 (principal point), parts
+/// (a-f). Cameras whose curves are all empty are left out.
+pub fn parameter_panels(
+    curves: &[IntrinsicsCurve],
+    figure: &str,
+    params: &[(usize, &str)],
+) -> Vec<report::Plot> {
+    let mut cameras: Vec<usize> = curves.iter().map(|c| c.camera).collect();
+    cameras.sort_unstable();
+    cameras.dedup();
+    let mut plots = Vec::new();
+    let mut part = b'a';
+    for cam in cameras {
+        let of_cam: Vec<&IntrinsicsCurve> = curves
+            .iter()
+            .filter(|c| c.camera == cam && !c.samples.is_empty())
+            .collect();
+        let Some(first) = of_cam.first() else {
+            continue;
+        };
+        for &(k, label) in params {
+            let mut plot = report::Plot::new(format!(
+                "{figure}({}) (simulated): camera {cam} {label}",
+                part as char
+            ))
+            .x_label("number of scene points")
+            .y_label(format!("{label} [px]"))
+            .size(640, 420);
+            part = part.saturating_add(1);
+            for c in &of_cam {
+                plot = plot.line(
+                    c.model.clone(),
+                    c.samples
+                        .iter()
+                        .map(|s| (s.points as f64, s.value[k]))
+                        .collect(),
+                );
+            }
+            let xs = of_cam
+                .iter()
+                .flat_map(|c| c.samples.iter().map(|s| s.points as f64));
+            let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+            plot = plot.dashed(
+                format!("true {label}"),
+                vec![(lo, first.truth[k]), (hi, first.truth[k])],
+            );
+            plots.push(plot);
+        }
+    }
+    plots
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::IntrinsicsSample;
+
+    fn curve(model: &str, camera: usize, n: usize) -> IntrinsicsCurve {
+        IntrinsicsCurve {
+            model: model.into(),
+            camera,
+            samples: (0..n)
+                .map(|i| IntrinsicsSample {
+                    points: 10 + 5 * i,
+                    value: [3000.0 + i as f64, 2990.0, 400.0, 380.0 - i as f64],
+                    sigma: [10.0; 4],
+                })
+                .collect(),
+            truth: [3001.0, 2991.0, 401.0, 379.0],
+        }
+    }
+
+    #[test]
+    fn panels_are_one_per_camera_and_parameter_with_every_model() {
+        let curves: Vec<IntrinsicsCurve> = ["fixed", "uncorrelated", "correlated"]
+            .iter()
+            .flat_map(|m| (0..3).map(move |c| curve(m, c, 4)))
+            .chain([curve("fixed", 3, 0)])
+            .collect();
+        let plots = parameter_panels(&curves, "Figure 4.12", &[(0, "fx"), (1, "fy")]);
+        // Camera 3 has no samples: three cameras x two parameters.
+        assert_eq!(plots.len(), 6);
+        assert!(plots[0].title.contains("4.12(a)") && plots[0].title.contains("camera 0 fx"));
+        assert!(plots[5].title.contains("(f)") && plots[5].title.contains("camera 2 fy"));
+        for p in &plots {
+            assert_eq!(p.series.len(), 4, "three models and the truth");
+            assert_eq!(
+                p.series[3].points,
+                vec![
+                    (10.0, p.series[3].points[0].1),
+                    (25.0, p.series[3].points[0].1)
+                ]
+            );
+        }
+        assert_eq!(plots[1].series[0].points[2], (20.0, 2990.0));
+        assert!(parameter_panels(&[], "x", &[(0, "fx")]).is_empty());
+    }
 }

@@ -38,7 +38,18 @@ impl Default for KinematicSigmas {
 }
 
 impl KinematicSigmas {
-    fn of(&self, which: DhParam) -> f64 {
+    /// Every sigma multiplied by `factor`.
+    pub fn scaled(&self, factor: f64) -> Self {
+        KinematicSigmas {
+            joint_angle: self.joint_angle * factor,
+            twist: self.twist * factor,
+            length: self.length * factor,
+            offset: self.offset * factor,
+        }
+    }
+
+    /// The sigma of parameter kind `which`.
+    pub fn of(&self, which: DhParam) -> f64 {
         match which {
             DhParam::Theta => self.joint_angle,
             DhParam::D => self.offset,

@@ -1,13 +1,25 @@
 //! Simulation support: a Puma that is not perfectly accurate, three cameras
 //! like the thesis's, the calibration point set, and the observations.
 //!
-//! The "true" arm differs from the nominal DH table by small parameter errors
-//! (drawn with the standard deviations of section 4.3.2) and, on top, by a
-//! smooth spatially correlated deflection of the tool tip: a sum of random
-//! Fourier features whose Gaussian kernel has length scale
-//! [`SimConfig::deflection_coherence`] (0.5 m), standing in for the gravity
-//! loading and gear effects the kinematic model leaves out. The controller
-//! and the calibration only know the nominal table.
+//! The "true" arm differs from the nominal DH table in the way section 4.3.2
+//! models it, so that the world-point models can be judged fairly:
+//!
+//! - [`LocalBiases`]: every one of the 24 joint angles and DH parameters
+//!   carries a bias that varies smoothly over the workcell (gravity loading,
+//!   gear eccentricity, warping: the thesis's "spatially correlated biases"),
+//!   with the standard deviations of section 4.3.2
+//!   ([`SimConfig::local_biases`]) and the correlation `exp(-l / lambda)`
+//!   between tool positions `l` apart, `lambda` =
+//!   [`SimConfig::deflection_coherence`] (0.5 m). This is the deflection of
+//!   the tool tip; its covariance is what the correlated model assumes.
+//! - A small constant error of every DH parameter
+//!   ([`SimConfig::kinematic_errors`]), the residual of a kinematic
+//!   calibration, correlated over the whole workcell.
+//! - Optionally ([`SimConfig::deflection_rms`], default zero) an extra smooth
+//!   Cartesian deflection that no model knows about, to see what happens when
+//!   the robot is worse than its model.
+//!
+//! The controller and the calibration only know the nominal table.
 
 use crate::bundle::Observation;
 use crate::pinhole::{self, CameraVector};
@@ -62,6 +74,83 @@ impl Deflection {
     }
 }
 
+/// Position-dependent biases of the arm's 24 kinematic parameters: for
+/// parameter `k`, a Gaussian random field `b_k(x)` over the tool position
+/// with variance `s_k^2` and correlation `exp(-|x - x'| / lambda)`.
+///
+/// Drawn as random Fourier features: `b_k(x) = sqrt(2/M) sum_m a_mk cos(w_m .
+/// x + phi_m)` with `a_mk ~ N(0, s_k^2)`, `phi_m` uniform and `w_m` from the
+/// kernel's spectral density, which for `exp(-r/lambda)` in three dimensions
+/// is the multivariate Cauchy: `w = g / (lambda |n|)` with `g ~ N(0, I3)`,
+/// `n ~ N(0, 1)`. The field's covariance is the exponential kernel exactly in
+/// expectation over draws.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LocalBiases {
+    /// `(w_m, phi_m, a_m)`, `a_m` indexed by [`DhParam::column`].
+    waves: Vec<(Vector3<f64>, f64, Vec<f64>)>,
+}
+
+impl LocalBiases {
+    /// No biases.
+    pub fn none() -> Self {
+        LocalBiases { waves: Vec::new() }
+    }
+
+    /// A field for a `dof`-link arm with per-parameter sigmas `sigmas` and
+    /// coherence length `coherence` (metres), from `waves` features.
+    pub fn random(
+        dof: usize,
+        sigmas: &KinematicSigmas,
+        coherence: f64,
+        waves: usize,
+        rng: &mut impl Rng,
+    ) -> Self {
+        let unit = Normal::new(0.0, 1.0).expect("unit normal");
+        let scale = (2.0 / waves.max(1) as f64).sqrt();
+        let lambda = if coherence > 0.0 { coherence } else { 1.0 };
+        let waves = (0..waves)
+            .map(|_| {
+                let n: f64 = unit.sample(rng);
+                let g = Vector3::from_fn(|_, _| unit.sample(rng));
+                let w = g / (lambda * n.abs().max(1e-12));
+                let phi = rng.random_range(0.0..std::f64::consts::TAU);
+                let a = (0..4 * dof)
+                    .map(|c| {
+                        let which = DhParam::ALL[c % 4];
+                        scale * sigmas.of(which) * unit.sample(rng)
+                    })
+                    .collect();
+                (w, phi, a)
+            })
+            .collect();
+        LocalBiases { waves }
+    }
+
+    /// The parameter biases at tool position `x`, indexed by [`DhParam::column`].
+    pub fn at(&self, x: &Vector3<f64>, dof: usize) -> Vec<f64> {
+        let mut out = vec![0.0; 4 * dof];
+        for (w, phi, a) in &self.waves {
+            let c = (w.dot(x) + phi).cos();
+            for (o, ak) in out.iter_mut().zip(a) {
+                *o += ak * c;
+            }
+        }
+        out
+    }
+
+    /// `table` with the biases at `x` added.
+    pub fn apply(&self, x: &Vector3<f64>, table: &DhTable) -> DhTable {
+        let mut out = table.clone();
+        let b = self.at(x, table.dof());
+        for link in 0..table.dof() {
+            for which in DhParam::ALL {
+                *out.param_mut(link, which) += b[which.column(link)];
+            }
+        }
+        out
+    }
+}
+
 /// The simulated arm: what it really does, and what its controller believes.
 #[derive(Clone, Debug)]
 pub struct TruePuma {
@@ -69,6 +158,9 @@ pub struct TruePuma {
     pub nominal: Puma560,
     /// The arm's real geometry.
     pub actual: DhTable,
+    /// The position-dependent parameter biases.
+    pub biases: LocalBiases,
+    /// An extra Cartesian deflection no model knows about.
     pub deflection: Deflection,
 }
 
@@ -85,26 +177,30 @@ impl TruePuma {
         let unit = Normal::new(0.0, 1.0).expect("unit normal");
         for link in 0..actual.dof() {
             for which in DhParam::ALL {
-                let s = match which {
-                    DhParam::Theta => sigmas.joint_angle,
-                    DhParam::D => sigmas.offset,
-                    DhParam::A => sigmas.length,
-                    DhParam::Alpha => sigmas.twist,
-                };
-                *actual.param_mut(link, which) += s * unit.sample(rng);
+                *actual.param_mut(link, which) += sigmas.of(which) * unit.sample(rng);
             }
         }
         TruePuma {
             nominal,
             actual,
+            biases: LocalBiases::none(),
             deflection,
         }
     }
 
-    /// Where the tool really is at joints `q`.
+    /// The same arm with position-dependent parameter biases.
+    pub fn with_local_biases(mut self, biases: LocalBiases) -> Self {
+        self.biases = biases;
+        self
+    }
+
+    /// Where the tool really is at joints `q`: the actual table with the
+    /// biases at the (nominal) tool position, plus the extra deflection.
     pub fn true_tool_pose(&self, q: &Joints) -> Isometry3<f64> {
+        let at = self.nominal.forward(q).translation.vector;
         let pose = self
-            .actual
+            .biases
+            .apply(&at, &self.actual)
             .forward(q.as_slice())
             .unwrap_or_else(|_| Isometry3::identity());
         let d = self.deflection.at(&pose.translation.vector);
@@ -137,11 +233,13 @@ pub struct SimConfig {
     /// Points of the tight cube (3 x 3 x 3 = 27, the last ones visited).
     pub cube_points: usize,
     pub cube_size: f64,
-    /// RMS of the tip deflection, metres.
+    /// RMS of the extra, unmodelled Cartesian deflection, metres (default 0).
     pub deflection_rms: f64,
-    /// Length scale of the deflection, metres.
+    /// Coherence length of the local biases (and of the extra deflection), metres.
     pub deflection_coherence: f64,
-    /// The DH parameter errors of the true arm.
+    /// Sigmas of the position-dependent parameter biases (section 4.3.2's).
+    pub local_biases: KinematicSigmas,
+    /// Sigmas of the constant DH parameter errors of the true arm.
     pub kinematic_errors: KinematicSigmas,
     /// Image noise for synthetic observations, pixels.
     pub image_sigma: f64,
@@ -156,9 +254,10 @@ impl Default for SimConfig {
             points: 80,
             cube_points: 27,
             cube_size: 0.1,
-            deflection_rms: 0.5e-3,
+            deflection_rms: 0.0,
             deflection_coherence: 0.5,
-            kinematic_errors: KinematicSigmas::default(),
+            local_biases: KinematicSigmas::default(),
+            kinematic_errors: KinematicSigmas::default().scaled(0.1),
             image_sigma: 0.1,
             tool_offset: 0.15,
         }
@@ -275,7 +374,15 @@ impl SimScene {
             24,
             &mut rng,
         );
-        let robot = TruePuma::perturbed(nominal, &config.kinematic_errors, deflection, &mut rng);
+        let dof = nominal.table.dof();
+        let robot = TruePuma::perturbed(nominal, &config.kinematic_errors, deflection, &mut rng)
+            .with_local_biases(LocalBiases::random(
+                dof,
+                &config.local_biases,
+                config.deflection_coherence,
+                256,
+                &mut rng,
+            ));
         let cameras = thesis_cameras();
         let tool = ConeTool::default();
         let mut points = Vec::new();
@@ -413,4 +520,71 @@ pub fn render_tool(
     };
     let object = vision::render::SceneObject::new(tool.mesh(), *world_from_tool);
     renderer.render(&view, index, &[object], frame)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world_model::{WorldPointModel, information, world_covariance};
+    use nalgebra::DVector;
+
+    #[test]
+    fn local_biases_have_the_sigmas_and_the_exponential_correlation() {
+        let sigmas = KinematicSigmas::default();
+        let lambda = 0.5;
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let x = Vector3::new(0.4, 0.1, -0.2);
+        let dir = Vector3::new(1.0, 2.0, -2.0) / 3.0;
+        let lags = [0.0, 0.25, 0.5, 1.0];
+        let mut sums = [0.0; 4];
+        let mut count = 0.0;
+        for _ in 0..300 {
+            let f = LocalBiases::random(6, &sigmas, lambda, 64, &mut rng);
+            let b0 = f.at(&x, 6);
+            for (k, l) in lags.iter().enumerate() {
+                let bl = f.at(&(x + dir * *l), 6);
+                for c in 0..24 {
+                    let s = sigmas.of(DhParam::ALL[c % 4]);
+                    sums[k] += b0[c] * bl[c] / (s * s);
+                }
+            }
+            count += 24.0;
+        }
+        for (k, l) in lags.iter().enumerate() {
+            let r = sums[k] / count;
+            let want = (-l / lambda).exp();
+            assert!((r - want).abs() < 0.08, "lag {l}: {r} vs {want}");
+        }
+        assert_eq!(LocalBiases::none().at(&x, 6), vec![0.0; 24]);
+    }
+
+    #[test]
+    fn the_simulated_robot_error_is_about_what_the_correlated_model_says() {
+        // e^T S^-1 e / 3n is ~1 when the error is drawn from S; the field's
+        // cross-covariances are J_i C J_j^T rather than the model's
+        // A_i A_j R(l), so allow a factor of ~2 either way.
+        let scene = SimScene::thesis(SimConfig {
+            points: 30,
+            cube_points: 8,
+            ..SimConfig::default()
+        });
+        let world = scene.measured_points();
+        let e = DVector::from_iterator(
+            3 * world.len(),
+            scene
+                .points
+                .iter()
+                .flat_map(|p| [0, 1, 2].map(|k| p.truth[k] - p.measured[k])),
+        );
+        let s = world_covariance(
+            &world,
+            &scene.point_covariances(),
+            WorldPointModel::correlated(),
+        )
+        .unwrap();
+        let chi = e.dot(&(information(&s).unwrap() * &e)) / e.len() as f64;
+        assert!(chi > 0.3 && chi < 3.0, "chi2/dof {chi}");
+        let rms = (e.norm_squared() / world.len() as f64).sqrt();
+        assert!(rms > 0.1e-3 && rms < 2e-3, "robot error {rms} m");
+    }
 }

@@ -70,6 +70,25 @@ fn experiment_produces_table_curves_and_movements() {
     assert_eq!(rep.table.len(), 9, "three models x three cameras");
     assert_eq!(rep.focal_curves.len(), 3);
     assert!(rep.focal_curves.iter().all(|c| c.samples.len() == 2));
+    // Figures 4.12 and 4.13: every camera under every model.
+    assert_eq!(rep.intrinsic_curves.len(), 9);
+    assert!(rep.intrinsic_curves.iter().all(|c| c.samples.len() == 2));
+    let dir = std::env::temp_dir().join(format!("calibration-figures-{}", std::process::id()));
+    let files = calibration::figures::write_experiment(&dir, &rep).unwrap();
+    for name in [
+        "table_4_1.md",
+        "figure_4_11.png",
+        "figure_4_12.png",
+        "figure_4_13.png",
+        "figure_4_14.png",
+    ] {
+        assert!(
+            files.iter().any(|f| f.ends_with(name)),
+            "{name} in {files:?}"
+        );
+        assert!(dir.join(name).exists());
+    }
+    std::fs::remove_dir_all(&dir).ok();
     assert_eq!(rep.movements.len(), 16);
     assert!(rep.table.iter().all(|r| r.sigma.iter().all(|s| *s > 0.0)));
     // Fixed points are not moved; the others are.

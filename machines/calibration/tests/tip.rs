@@ -23,7 +23,7 @@ fn locates_the_tip_on_rendered_images_to_sub_pixel_accuracy() {
     for (i, p) in scene.points.iter().enumerate() {
         for (j, cam) in scene.cameras.iter().enumerate() {
             let img = render_tool(&mut renderer, cam, j, &scene.tool, &p.true_pose, i as u64);
-            // Predicted from the robot's belief, which is ~0.3 mm off.
+            // Predicted from the robot's belief, which is ~0.6 mm off.
             let pred = TipPrediction {
                 camera: cam.params,
                 camera_covariance: None,
@@ -48,7 +48,8 @@ fn locates_the_tip_on_rendered_images_to_sub_pixel_accuracy() {
         "tip location: {} images, RMS error {rms:.3} px",
         errors.len()
     );
-    assert!(rms < 0.25, "RMS {rms}");
+    // The thesis measured about 0.1 px per axis.
+    assert!(rms < 0.15, "RMS {rms}");
 }
 
 #[test]
@@ -63,7 +64,7 @@ fn gating_rejects_gross_mislocations_and_keeps_good_ones() {
         camera: cam.params,
         camera_covariance: None,
         world_from_tool: p.measured_pose,
-        // Doubled sigma: the model's 0.3 mm plus the unmodelled deflection.
+        // Doubled sigma: a margin over the robot model's ~0.6 mm.
         tip_covariance: Some(p.covariance * 4.0),
     };
     let img = render_tool(&mut renderer, cam, 0, &scene.tool, &p.true_pose, 0);

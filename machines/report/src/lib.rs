@@ -15,6 +15,7 @@
 //!     .unwrap();
 //! ```
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 use std::path::Path;
@@ -192,17 +193,35 @@ impl Plot {
     pub fn save_png(&self, path: impl AsRef<Path>) -> Result<(), PlotError> {
         register_embedded_font();
         let path = path.as_ref();
-        let (xr, yr) = self.ranges()?;
-        let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
-            title: self.title.clone(),
-            path: path.display().to_string(),
-            message: e.to_string(),
-        };
+        let shown = path.display().to_string();
+        // Check the data before creating the file.
+        self.ranges()?;
         let root = BitMapBackend::new(path, self.size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| draw_err(&e))?;
+        root.fill(&WHITE).map_err(|e| self.draw_error(&shown, &e))?;
+        self.draw_on(&root, &shown)?;
+        root.present().map_err(|e| self.draw_error(&shown, &e))?;
+        Ok(())
+    }
+
+    fn draw_error(&self, path: &str, e: &dyn std::fmt::Display) -> PlotError {
+        PlotError::Draw {
+            title: self.title.clone(),
+            path: path.to_string(),
+            message: e.to_string(),
+        }
+    }
+
+    /// Draw the plot into `root` (a whole image or one panel of a grid).
+    fn draw_on(
+        &self,
+        root: &DrawingArea<BitMapBackend<'_>, Shift>,
+        shown: &str,
+    ) -> Result<(), PlotError> {
+        let (xr, yr) = self.ranges()?;
+        let draw_err = |e: &dyn std::fmt::Display| self.draw_error(shown, e);
         macro_rules! draw_with {
             ($x:expr, $y:expr) => {{
-                let mut chart = ChartBuilder::on(&root)
+                let mut chart = ChartBuilder::on(root)
                     .caption(&self.title, (FONT, 24))
                     .margin(12)
                     .x_label_area_size(45)
@@ -260,9 +279,41 @@ impl Plot {
             (false, true) => draw_with!(xr.0..xr.1, (yr.0..yr.1).log_scale()),
             (true, true) => draw_with!((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale()),
         }
-        root.present().map_err(|e| draw_err(&e))?;
         Ok(())
     }
+}
+
+/// Several plots tiled into one PNG, `columns` panels per row, filled left
+/// to right (the thesis's multi-part figures, "(a-f)"). Every panel takes
+/// the first plot's `size`; each keeps its own title, labels and axes.
+pub fn save_panels_png(
+    path: impl AsRef<Path>,
+    plots: &[Plot],
+    columns: usize,
+) -> Result<(), PlotError> {
+    register_embedded_font();
+    let path = path.as_ref();
+    let shown = path.display().to_string();
+    let Some(first) = plots.first() else {
+        return Err(PlotError::NoData {
+            title: format!("panels {shown}"),
+        });
+    };
+    for p in plots {
+        p.ranges()?;
+    }
+    let columns = columns.clamp(1, plots.len());
+    let rows = plots.len().div_ceil(columns);
+    let (w, h) = first.size;
+    let root = BitMapBackend::new(path, (w * columns as u32, h * rows as u32)).into_drawing_area();
+    root.fill(&WHITE)
+        .map_err(|e| first.draw_error(&shown, &e))?;
+    let panels = root.split_evenly((rows, columns));
+    for (p, area) in plots.iter().zip(panels.iter()) {
+        p.draw_on(area, &shown)?;
+    }
+    root.present().map_err(|e| first.draw_error(&shown, &e))?;
+    Ok(())
 }
 
 /// Every other twentieth of each segment of a polyline, as short pieces.
@@ -375,6 +426,31 @@ mod tests {
             .line("nan", vec![(f64::NAN, 1.0)])
             .save_png(tmp("e.png"));
         assert!(matches!(err, Err(PlotError::NoData { .. })));
+    }
+
+    #[test]
+    fn panels_are_tiled_into_one_image() {
+        let path = tmp("panels.png");
+        let ramp: Vec<(f64, f64)> = (0..10).map(|i| (i as f64, i as f64)).collect();
+        let panel = |t: &str| Plot::new(t).line("ramp", ramp.clone()).size(300, 200);
+        save_panels_png(&path, &[panel("(a)"), panel("(b)"), panel("(c)")], 2).unwrap();
+        let img = image::open(&path).unwrap().to_luma8();
+        assert_eq!((img.width(), img.height()), (600, 400));
+        // Each of the three panels has ink; the empty fourth cell has none.
+        let ink = |x0: u32, y0: u32| {
+            (x0..x0 + 300)
+                .flat_map(|x| (y0..y0 + 200).map(move |y| (x, y)))
+                .filter(|&(x, y)| img.get_pixel(x, y).0[0] < 128)
+                .count()
+        };
+        assert!(ink(0, 0) > 200 && ink(300, 0) > 200 && ink(0, 200) > 200);
+        assert_eq!(ink(300, 200), 0);
+        assert!(matches!(
+            save_panels_png(tmp("none.png"), &[], 2),
+            Err(PlotError::NoData { .. })
+        ));
+        let bad = Plot::new("nan").line("x", vec![(f64::NAN, 0.0)]);
+        assert!(save_panels_png(tmp("bad-panel.png"), &[panel("ok"), bad], 2).is_err());
     }
 
     #[test]

@@ -43,6 +43,42 @@ fn gaussian_kernel(sigma: f64) -> Vec<f64> {
     k
 }
 
+/// How far [`search`] finds an edge pushed away from a nearby edge of the
+/// opposite sign `separation` pixels away (a dark stripe on a light
+/// background, such as the cone near its apex): the smoothing blends the two,
+/// and the derivative peak moves outwards (for a continuous Gaussian the peak
+/// `x` solves `x exp(-x^2/2s^2) = (x + s) exp(-(x + s)^2/2s^2)`; the sampled
+/// pipeline adds a little). Measured by running the search itself on an
+/// ideal, pixel-integrated stripe, averaged over four sub-pixel phases. Zero
+/// beyond `8 sigma`.
+pub fn stripe_bias(separation: f64, sigma: f64) -> f64 {
+    let s = separation.abs();
+    if !(sigma > 0.0 && s.is_finite()) || s > 8.0 * sigma {
+        return 0.0;
+    }
+    let kernel = gaussian_kernel(sigma);
+    let r = (kernel.len() / 2) as i64;
+    let l = 2;
+    let pad = l + r + 1;
+    let phases = [-0.375, -0.125, 0.125, 0.375];
+    let mut sum = 0.0;
+    for phase in phases {
+        // The edge under test at `phase`, the stripe on [phase - s, phase].
+        let raw: Vec<f64> = (-pad..=pad)
+            .map(|k| {
+                let x = k as f64;
+                let cover = ((x + 0.5).min(phase) - (x - 0.5).max(phase - s)).clamp(0.0, 1.0);
+                1.0 - cover
+            })
+            .collect();
+        match peak(&raw, &kernel, l) {
+            Some(e) => sum += e.offset - phase,
+            None => return 0.0,
+        }
+    }
+    (sum / phases.len() as f64).max(0.0)
+}
+
 /// An edge found along a search line.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Edge {
@@ -70,6 +106,13 @@ pub fn search(
     let raw: Vec<f64> = (-pad..=pad)
         .map(|s| sample(img, &(centre + normal * s as f64)))
         .collect::<Option<Vec<f64>>>()?;
+    peak(&raw, &kernel, l)
+}
+
+/// The strongest derivative peak within `l` samples of the middle of `raw`
+/// (which holds `l + r + 1` samples either side, `r` the kernel's radius).
+fn peak(raw: &[f64], kernel: &[f64], l: i64) -> Option<Edge> {
+    let r = (kernel.len() / 2) as i64;
     let smooth: Vec<f64> = (r as usize..raw.len() - r as usize)
         .map(|c| {
             kernel
@@ -105,6 +148,39 @@ pub fn search(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stripe_bias_matches_a_search_on_a_rendered_stripe() {
+        // A dark stripe 6 px wide: the search finds the edge pushed outwards
+        // by stripe_bias(6, 3).
+        let (w, x0) = (6.0, 40.0);
+        let img = GrayImage::from_fn(100, 8, |x, _| {
+            let xc = x as f64;
+            // Area-sampled stripe [x0, x0 + w) on a light background.
+            let cover = ((xc + 0.5).min(x0 + w) - (xc - 0.5).max(x0)).clamp(0.0, 1.0);
+            image::Luma([(200.0 - 180.0 * cover).round() as u8])
+        });
+        let bias = stripe_bias(w, EDGE_SIGMA);
+        assert!(bias > 0.1 && bias < 1.0, "{bias}");
+        // The left edge is at x = x0 (pixel centres at integers); search it
+        // from 0.3 px to its left.
+        let e = search(
+            &img,
+            &Vector2::new(x0 - 0.3, 4.0),
+            &Vector2::new(1.0, 0.0),
+            2.0,
+            EDGE_SIGMA,
+        )
+        .unwrap();
+        let found = x0 - 0.3 + e.offset;
+        assert!(
+            (found - (x0 - bias)).abs() < 0.06,
+            "found {found}, expected {}",
+            x0 - bias
+        );
+        assert!(stripe_bias(100.0, EDGE_SIGMA) == 0.0);
+        assert!(stripe_bias(30.0, EDGE_SIGMA) < 1e-3);
+    }
     use image::Luma;
 
     /// A vertical step at x = edge (sub-pixel, area-sampled).

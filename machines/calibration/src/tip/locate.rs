@@ -97,6 +97,19 @@ fn fail(msg: impl Into<String>) -> CalibrationError {
     CalibrationError::TipLocation(msg.into())
 }
 
+/// Where the line through `a` and `b` crosses the line `p + t n`: `t`, or
+/// `None` when they are parallel.
+fn crossing(p: &Vector2<f64>, n: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> Option<f64> {
+    let d = b - a;
+    // Solve p + t n = a + s d for t.
+    let det = n.x * (-d.y) - n.y * (-d.x);
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let r = a - p;
+    Some((r.x * (-d.y) - r.y * (-d.x)) / det)
+}
+
 impl TipLocator {
     /// The projected uncertainty of a world point's image, `J S J^T`.
     fn projected_covariance(
@@ -139,13 +152,19 @@ impl TipLocator {
             .ok_or_else(|| fail("the predicted tip is behind the camera"))?;
         let mut edgels: [Vec<Vector2<f64>>; 2] = [Vec::new(), Vec::new()];
         let mut fits = Vec::with_capacity(2);
-        for (side, line) in lines.iter().enumerate() {
+        let mut image_lines = Vec::with_capacity(2);
+        for line in &lines {
             let a = cam
                 .project_camera_point(&line.apex)
                 .ok_or_else(|| fail("apex behind the camera"))?;
             let r = cam
                 .project_camera_point(&line.rim)
                 .ok_or_else(|| fail("profile rim behind the camera"))?;
+            image_lines.push((a, r));
+        }
+        for (side, line) in lines.iter().enumerate() {
+            let (a, r) = image_lines[side];
+            let (oa, or) = image_lines[1 - side];
             let d = r - a;
             if d.norm() < 2.0 {
                 return Err(fail(format!(
@@ -162,7 +181,14 @@ impl TipLocator {
                 let sigma_cp = (n.dot(&(s * n)) + self.control_point_sigma.powi(2)).sqrt();
                 let half = (2.0 * sigma_cp).clamp(self.min_half_length, self.max_half_length);
                 if let Some(e) = edge::search(img, &u, &n, half, self.edge_sigma) {
-                    edgels[side].push(u + n * e.offset);
+                    let found = u + n * e.offset;
+                    // The other profile edge (opposite sign) crosses the
+                    // search line `t` pixels away; near the apex the
+                    // smoothing pushes the peak away from it.
+                    let correction = crossing(&found, &n, &oa.coords, &or.coords)
+                        .map(|t| t.signum() * edge::stripe_bias(t, self.edge_sigma))
+                        .unwrap_or(0.0);
+                    edgels[side].push(found + n * correction);
                 }
             }
             let fit = ransac_line(&edgels[side], self.ransac_threshold, self.min_inliers)
