@@ -1,0 +1,83 @@
+//! A demo of the web viewer: two boxes, a camera that switches every few
+//! seconds, states that change. `cargo run -p viewer --example web_demo`,
+//! then open the printed address. Runs for `SECONDS` seconds (default 60).
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use std::time::{Duration, Instant};
+use viewer::{Camera, Mesh, Scene, SceneObject, ViewUpdate, WebViewer};
+
+fn look_at(id: usize, eye: Point3<f64>, target: Point3<f64>) -> Camera {
+    // Camera frame: x right, y down, z forward; world z up.
+    let z = (target - eye).normalize();
+    let x = z.cross(&Vector3::z()).normalize();
+    let y = z.cross(&x);
+    let r = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z]));
+    Camera::new(
+        id,
+        Isometry3::from_parts(
+            Translation3::from(eye.coords),
+            UnitQuaternion::from_rotation_matrix(&r),
+        ),
+    )
+}
+
+fn main() -> std::io::Result<()> {
+    let seconds: f64 = std::env::var("SECONDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60.0);
+    let addr = std::env::var("ADDR").unwrap_or_else(|_| "127.0.0.1:0".into());
+    let addr = addr
+        .parse()
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))?;
+    let scene = Scene {
+        objects: vec![
+            SceneObject {
+                name: "hole".into(),
+                mesh: Mesh::cuboid([0.05, 0.05, 0.02]),
+                colour: [70, 130, 200],
+            },
+            SceneObject {
+                name: "peg".into(),
+                mesh: Mesh::cuboid([0.01, 0.01, 0.04]),
+                colour: [230, 140, 40],
+            },
+        ],
+    };
+    let web = WebViewer::start(addr, scene)?;
+    println!("web viewer at {}", web.url());
+    let cams = [
+        look_at(0, Point3::new(0.3, -0.3, 0.3), Point3::origin()),
+        look_at(1, Point3::new(-0.35, 0.1, 0.2), Point3::origin()),
+    ];
+    let start = Instant::now();
+    while start.elapsed().as_secs_f64() < seconds {
+        let t = start.elapsed().as_secs_f64();
+        let peg = Isometry3::from_parts(
+            Translation3::new(0.03 * t.sin(), 0.0, 0.08 + 0.03 * (0.5 * t).cos()),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.5 * t),
+        );
+        let cam = cams[((t / 5.0) as usize) % 2];
+        web.publish(&ViewUpdate {
+            time_s: t,
+            camera: cam,
+            poses: vec![("peg".into(), peg), ("hole".into(), Isometry3::identity())],
+            states: vec![
+                (
+                    "teleop".into(),
+                    if t % 10.0 < 5.0 {
+                        "Teleoperating"
+                    } else {
+                        "Released"
+                    }
+                    .into(),
+                ),
+                ("tracker".into(), "Tracking".into()),
+                ("view".into(), "Idle".into()),
+            ],
+        });
+        std::thread::sleep(Duration::from_millis(40));
+    }
+    web.shutdown();
+    Ok(())
+}

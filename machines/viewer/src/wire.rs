@@ -1,0 +1,193 @@
+//! The web viewer's WebSocket messages (JSON text frames), server to page.
+//!
+//! On connect the page gets a `scene` message, then the latest `update` (if
+//! any), then every `update` published after it (older ones are dropped for a
+//! slow page, never queued):
+//!
+//! ```text
+//! {"type":"scene","objects":[{"name":..,"colour":[r,g,b],
+//!   "vertices":[[x,y,z],..],"faces":[[i,j,k,..],..],"edges":[[a,b],..]}]}
+//! {"type":"update","time_s":..,"camera":{"id":..,"fov_y_deg":..,"pose":POSE},
+//!   "poses":[{"name":..,"pose":POSE}],"states":[{"machine":..,"state":..}]}
+//! ```
+//!
+//! `POSE` is `{"r":[9 numbers, row-major],"t":[x,y,z]}`, the world-from-frame
+//! rotation matrix and translation.
+
+use crate::scene::{Scene, ViewUpdate};
+use nalgebra::Isometry3;
+use serde::Serialize;
+
+#[derive(Serialize)]
+struct Pose {
+    r: [f64; 9],
+    t: [f64; 3],
+}
+
+impl From<&Isometry3<f64>> for Pose {
+    fn from(p: &Isometry3<f64>) -> Pose {
+        let m = p.rotation.to_rotation_matrix();
+        let m = m.matrix();
+        let mut r = [0.0; 9];
+        for i in 0..3 {
+            for j in 0..3 {
+                r[3 * i + j] = m[(i, j)];
+            }
+        }
+        let t = p.translation.vector;
+        Pose {
+            r,
+            t: [t.x, t.y, t.z],
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct SceneObjectMsg<'a> {
+    name: &'a str,
+    colour: [u8; 3],
+    vertices: &'a [[f64; 3]],
+    faces: &'a [Vec<usize>],
+    edges: Vec<[usize; 2]>,
+}
+
+#[derive(Serialize)]
+#[serde(tag = "type", rename = "scene")]
+struct SceneMsg<'a> {
+    objects: Vec<SceneObjectMsg<'a>>,
+}
+
+#[derive(Serialize)]
+struct CameraMsg {
+    id: usize,
+    fov_y_deg: f64,
+    pose: Pose,
+}
+
+#[derive(Serialize)]
+struct NamedPose<'a> {
+    name: &'a str,
+    pose: Pose,
+}
+
+#[derive(Serialize)]
+struct StateMsg<'a> {
+    machine: &'a str,
+    state: &'a str,
+}
+
+#[derive(Serialize)]
+#[serde(tag = "type", rename = "update")]
+struct UpdateMsg<'a> {
+    time_s: f64,
+    camera: CameraMsg,
+    poses: Vec<NamedPose<'a>>,
+    states: Vec<StateMsg<'a>>,
+}
+
+/// The `scene` message.
+pub fn scene_message(scene: &Scene) -> String {
+    let msg = SceneMsg {
+        objects: scene
+            .objects
+            .iter()
+            .map(|o| SceneObjectMsg {
+                name: &o.name,
+                colour: o.colour,
+                vertices: &o.mesh.vertices,
+                faces: &o.mesh.faces,
+                edges: o.mesh.edges(),
+            })
+            .collect(),
+    };
+    // Plain structs of numbers and strings: serialisation cannot fail.
+    serde_json::to_string(&msg).unwrap_or_default()
+}
+
+/// An `update` message. Non-finite numbers become `null` (the page skips
+/// what it cannot draw).
+pub fn update_message(update: &ViewUpdate) -> String {
+    let msg = UpdateMsg {
+        time_s: update.time_s,
+        camera: CameraMsg {
+            id: update.camera.id,
+            fov_y_deg: update.camera.fov_y_deg,
+            pose: Pose::from(&update.camera.pose),
+        },
+        poses: update
+            .poses
+            .iter()
+            .map(|(name, pose)| NamedPose {
+                name,
+                pose: Pose::from(pose),
+            })
+            .collect(),
+        states: update
+            .states
+            .iter()
+            .map(|(machine, state)| StateMsg { machine, state })
+            .collect(),
+    };
+    serde_json::to_string(&msg).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Camera, Mesh, SceneObject};
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+
+    #[test]
+    fn scene_message_snapshot() {
+        let scene = Scene {
+            objects: vec![SceneObject {
+                name: "peg".into(),
+                mesh: Mesh {
+                    vertices: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                    faces: vec![vec![0, 1, 2]],
+                },
+                colour: [200, 100, 50],
+            }],
+        };
+        insta::assert_snapshot!(scene_message(&scene));
+    }
+
+    #[test]
+    fn update_message_snapshot() {
+        let pose = Isometry3::from_parts(
+            Translation3::new(0.1, 0.2, 0.3),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2),
+        );
+        let update = ViewUpdate {
+            time_s: 1.5,
+            camera: Camera {
+                id: 1,
+                pose: Isometry3::translation(0.0, 0.0, -1.0),
+                fov_y_deg: 45.0,
+            },
+            poses: vec![("peg".into(), pose)],
+            states: vec![("teleop".into(), "Teleoperating".into())],
+        };
+        let text = update_message(&update);
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        // Rotation about z by 90 degrees: row-major [[0,-1,0],[1,0,0],[0,0,1]].
+        let r: Vec<f64> = v["poses"][0]["pose"]["r"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| (x.as_f64().unwrap() * 1e9).round() / 1e9)
+            .collect();
+        assert_eq!(r, vec![0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+        insta::assert_snapshot!(text);
+    }
+
+    #[test]
+    fn non_finite_numbers_become_null() {
+        let update = ViewUpdate {
+            time_s: f64::NAN,
+            ..ViewUpdate::default()
+        };
+        let v: serde_json::Value = serde_json::from_str(&update_message(&update)).unwrap();
+        assert!(v["time_s"].is_null());
+    }
+}

@@ -1,0 +1,160 @@
+//! The Geomview sink against a real geomview under Xvfb: the scene and a
+//! pose go in, geomview's own snapshots show the box where the camera puts
+//! it, before and after the camera moves.
+//!
+//! Xvfb or geomview missing: a failure when `CI` is set, a skip otherwise.
+
+mod common;
+
+use common::{ChildGuard, TempDir};
+use image::RgbImage;
+use nalgebra::{Isometry3, Point3};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+use viewer::{Camera, Geomview, Mesh, Scene, SceneObject, ViewUpdate};
+
+const SNAP: (u32, u32) = (320, 240);
+const HALF: f64 = 0.05;
+
+/// An X server on a free display, killed on drop.
+struct Xvfb {
+    display: String,
+    _child: ChildGuard,
+}
+
+fn start_xvfb(program: &Path) -> Xvfb {
+    let first = 70 + std::process::id() % 100;
+    for n in first..first + 40 {
+        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
+        if socket.exists() || Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+            continue;
+        }
+        let child = Command::new(program)
+            .arg(format!(":{n}"))
+            .args(["-screen", "0", "640x480x24", "-nolisten", "tcp"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start Xvfb");
+        let mut guard = ChildGuard::new(child);
+        let up = common::wait_until(Duration::from_secs(10), || {
+            socket.exists() || matches!(guard.0.as_mut().map(|c| c.try_wait()), Some(Ok(Some(_))))
+        });
+        let running = matches!(guard.0.as_mut().map(|c| c.try_wait()), Some(Ok(None)));
+        if up && running {
+            return Xvfb {
+                display: format!(":{n}"),
+                _child: guard,
+            };
+        }
+    }
+    panic!("no free X display for Xvfb");
+}
+
+/// A complete snapshot file, once geomview has written all of it.
+fn wait_for_ppm(path: &Path) -> RgbImage {
+    let mut last_err = String::new();
+    let ok = common::wait_until(Duration::from_secs(20), || match image::open(path) {
+        Ok(_) => true,
+        Err(e) => {
+            last_err = e.to_string();
+            false
+        }
+    });
+    assert!(ok, "no snapshot at {}: {last_err}", path.display());
+    image::open(path).unwrap().to_rgb8()
+}
+
+/// Geomview's camera window: fov measured in the shorter (vertical) direction.
+fn project(cam: &Camera, world: Point3<f64>) -> (u32, u32) {
+    let (w, h) = (f64::from(SNAP.0), f64::from(SNAP.1));
+    let p = cam.pose.inverse() * world;
+    let f = (h / 2.0) / (cam.fov_y_deg.to_radians() / 2.0).tan();
+    (
+        (w / 2.0 + f * p.x / p.z) as u32,
+        (h / 2.0 + f * p.y / p.z) as u32,
+    )
+}
+
+fn is_object([r, g, b]: [u8; 3]) -> bool {
+    r > 120 && r > g + 30 && g > b + 20
+}
+
+fn is_background([r, g, b]: [u8; 3]) -> bool {
+    r < 60 && g < 60 && b < 60
+}
+
+#[test]
+fn geomview_draws_the_scene_from_the_camera() {
+    let Some(xvfb) = common::require("Xvfb", &["Xvfb"]) else {
+        return;
+    };
+    let Some(program) = common::require("geomview", &["geomview"]) else {
+        return;
+    };
+    let x = start_xvfb(&xvfb);
+    let tmp = TempDir::new("geomview");
+    let log = std::fs::File::create(tmp.path().join("geomview.log")).unwrap();
+    let mut command = Geomview::command_for(&program);
+    command
+        .arg("-noinit")
+        .env("DISPLAY", &x.display)
+        .stderr(log);
+    let scene = Scene {
+        objects: vec![SceneObject {
+            name: "box".into(),
+            mesh: Mesh::cuboid([HALF; 3]),
+            colour: [240, 120, 20],
+        }],
+    };
+    let mut gv = Geomview::spawn(command, &scene).expect("spawn geomview");
+    let cams = [
+        Camera::new(0, Isometry3::translation(0.0, 0.0, -0.5)),
+        // Moved right and down: the box moves left and up in the image.
+        Camera::new(1, Isometry3::translation(0.1, 0.08, -0.5)),
+    ];
+    let mut shots = Vec::new();
+    for (k, cam) in cams.iter().enumerate() {
+        gv.publish(&ViewUpdate {
+            time_s: k as f64,
+            camera: *cam,
+            poses: vec![("box".into(), Isometry3::identity())],
+            states: vec![],
+        });
+        let file = tmp.path().join(format!("snap-{k}.ppm"));
+        gv.send(&format!(
+            "(snapshot c0 \"{}\" ppm {} {})\n",
+            file.display(),
+            SNAP.0,
+            SNAP.1
+        ));
+        assert!(gv.flush(Duration::from_secs(10)), "geomview pipe");
+        shots.push(wait_for_ppm(&file));
+        assert!(gv.is_running(), "geomview exited");
+    }
+    let log = std::fs::read_to_string(tmp.path().join("geomview.log")).unwrap_or_default();
+    for (k, (cam, shot)) in cams.iter().zip(&shots).enumerate() {
+        assert_eq!(shot.dimensions(), SNAP);
+        let (u, v) = project(cam, Point3::origin());
+        let centre = shot.get_pixel(u, v).0;
+        assert!(
+            is_object(centre),
+            "view {k}: no box at ({u}, {v}): {centre:?}\ngeomview said:\n{log}"
+        );
+        assert!(is_background(shot.get_pixel(2, 2).0), "view {k} corner");
+    }
+    // After the move the box has left the image centre.
+    let mid = shots[1].get_pixel(SNAP.0 / 2, SNAP.1 / 2).0;
+    assert!(is_background(mid), "box still at the centre: {mid:?}");
+    assert_ne!(shots[0], shots[1]);
+    let pid = gv.id().unwrap();
+    gv.shutdown();
+    assert!(
+        !Path::new(&format!("/proc/{pid}")).exists()
+            || std::fs::read_to_string(format!("/proc/{pid}/stat"))
+                .map(|s| s.contains(") Z "))
+                .unwrap_or(true),
+        "geomview still running after shutdown"
+    );
+}

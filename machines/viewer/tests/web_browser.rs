@@ -1,0 +1,227 @@
+//! The web viewer in headless Chromium: the page loads, receives poses,
+//! switches views (a new camera, as the switch-camera event sends), toggles
+//! wireframe, and the screenshots show the object where the camera puts it.
+//!
+//! Chromium missing: a failure when `CI` is set, a skip otherwise.
+
+mod common;
+
+use common::{ChildGuard, TempDir};
+use image::RgbImage;
+use nalgebra::{Isometry3, Point3};
+use std::process::{Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+use viewer::{Camera, Mesh, Scene, SceneObject, ViewUpdate, WebViewer};
+
+const COLOUR: [u8; 3] = [240, 120, 20];
+const BACKGROUND: [u8; 3] = [30, 34, 38];
+const WINDOW: (u32, u32) = (800, 600);
+const HALF: f64 = 0.05;
+
+/// Two viewpoints looking along world +z from 0.5 m, the second shifted
+/// 0.1 m sideways, so the box lands in a different place.
+fn cameras() -> [Camera; 2] {
+    [
+        Camera::new(0, Isometry3::translation(0.0, 0.0, -0.5)),
+        Camera::new(1, Isometry3::translation(0.1, 0.0, -0.5)),
+    ]
+}
+
+/// Where the page draws a camera-frame point: canvas `w x h` at the top left,
+/// principal point at its centre, vertical field of view `fov_y_deg`.
+fn project(cam: &Camera, world: Point3<f64>, w: f64, h: f64) -> (f64, f64) {
+    let p = cam.pose.inverse() * world;
+    let f = (h / 2.0) / (cam.fov_y_deg.to_radians() / 2.0).tan();
+    (w / 2.0 + f * p.x / p.z, h / 2.0 + f * p.y / p.z)
+}
+
+struct Shot {
+    dom: String,
+    image: RgbImage,
+}
+
+impl Shot {
+    fn attr(&self, name: &str) -> Option<String> {
+        let key = format!("data-{name}=\"");
+        let start = self.dom.find(&key)? + key.len();
+        let end = self.dom[start..].find('"')? + start;
+        Some(self.dom[start..end].to_string())
+    }
+
+    /// The canvas in the screenshot: the window left of the 220 px panel.
+    /// (The DOM dump may be taken at another viewport size than the
+    /// screenshot, so its `data-canvas` is not used.)
+    fn canvas(&self) -> (f64, f64) {
+        let (w, h) = self.image.dimensions();
+        (f64::from(w) - 220.0, f64::from(h))
+    }
+
+    fn pixel(&self, (u, v): (f64, f64)) -> [u8; 3] {
+        self.image.get_pixel(u as u32, v as u32).0
+    }
+
+    /// Pixels of the object's hue (orange, in any shade) in the canvas.
+    fn object_pixels(&self) -> usize {
+        let (w, h) = self.canvas();
+        let mut n = 0;
+        for y in 0..h as u32 {
+            for x in 0..w as u32 {
+                if is_object(self.image.get_pixel(x, y).0) {
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+}
+
+fn is_object([r, g, b]: [u8; 3]) -> bool {
+    r > 120 && r > g + 30 && g > b + 20
+}
+
+fn is_background(p: [u8; 3]) -> bool {
+    p.iter().zip(BACKGROUND).all(|(a, b)| a.abs_diff(b) <= 3)
+}
+
+fn shoot(chromium: &std::path::Path, url: &str, tmp: &TempDir, tag: &str) -> Shot {
+    let png = tmp.path().join(format!("{tag}.png"));
+    let profile = TempDir::new(&format!("chromium-{tag}"));
+    let child = Command::new(chromium)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--hide-scrollbars",
+        ])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
+        .arg(format!("--window-size={},{}", WINDOW.0, WINDOW.1))
+        .arg("--virtual-time-budget=2000")
+        .arg(format!("--screenshot={}", png.display()))
+        .arg("--dump-dom")
+        .arg(url)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start chromium");
+    let mut guard = ChildGuard::new(child);
+    // Read the DOM on another thread so a hung browser can be killed.
+    let mut stdout = guard.0.as_mut().and_then(|c| c.stdout.take()).unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut stdout, &mut s);
+        s
+    });
+    assert!(
+        guard.wait_for(Duration::from_secs(40)),
+        "chromium did not finish ({tag})"
+    );
+    let dom = reader.join().unwrap();
+    let image = image::open(&png)
+        .unwrap_or_else(|e| panic!("screenshot {}: {e}", png.display()))
+        .to_rgb8();
+    assert_eq!(image.dimensions(), WINDOW, "screenshot size");
+    Shot { dom, image }
+}
+
+#[test]
+fn page_receives_poses_switches_views_and_toggles_wireframe() {
+    let Some(chromium) = common::require(
+        "chromium",
+        &["chromium", "chromium-browser", "google-chrome"],
+    ) else {
+        return;
+    };
+    let scene = Scene {
+        objects: vec![SceneObject {
+            name: "box".into(),
+            mesh: Mesh::cuboid([HALF; 3]),
+            colour: COLOUR,
+        }],
+    };
+    let web = Arc::new(WebViewer::start("127.0.0.1:0".parse().unwrap(), scene).unwrap());
+    let cams = cameras();
+    let current = Arc::new(AtomicUsize::new(0));
+    let stop = Arc::new(AtomicBool::new(false));
+    // The rig side: a stream of updates at 50 Hz with the current camera.
+    let publisher = {
+        let (web, current, stop) = (web.clone(), current.clone(), stop.clone());
+        std::thread::spawn(move || {
+            let mut k = 0u32;
+            while !stop.load(Ordering::Relaxed) {
+                web.publish(&ViewUpdate {
+                    time_s: f64::from(k) * 0.02,
+                    camera: cams[current.load(Ordering::Relaxed)],
+                    poses: vec![("box".into(), Isometry3::identity())],
+                    states: vec![
+                        ("teleop".into(), "Teleoperating".into()),
+                        (
+                            "view".into(),
+                            format!("Camera-{}", current.load(Ordering::Relaxed)),
+                        ),
+                    ],
+                });
+                k += 1;
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        })
+    };
+    let tmp = TempDir::new("browser");
+    let url = web.url();
+
+    let first = shoot(&chromium, &url, &tmp, "solid-0");
+    let updates: u64 = first.attr("updates").unwrap().parse().unwrap();
+    assert!(updates >= 1, "no update reached the page:\n{}", first.dom);
+    assert_eq!(first.attr("camera").as_deref(), Some("0"));
+    assert_eq!(first.attr("mode").as_deref(), Some("solid"));
+    assert!(
+        first.dom.contains("Teleoperating"),
+        "supervisor states not shown"
+    );
+    let (w, h) = first.canvas();
+    let centre0 = project(&cams[0], Point3::origin(), w, h);
+    assert!(
+        is_object(first.pixel(centre0)),
+        "no object at {centre0:?}: {:?}",
+        first.pixel(centre0)
+    );
+    assert!(is_background(first.pixel((5.0, 5.0))));
+    // The box's front face spans +-HALF at 0.45 m: its corner, just inside.
+    let inside = project(&cams[0], Point3::new(HALF * 0.9, HALF * 0.9, -HALF), w, h);
+    let outside = project(&cams[0], Point3::new(HALF * 1.2, HALF * 1.2, -HALF), w, h);
+    assert!(is_object(first.pixel(inside)) && is_background(first.pixel(outside)));
+
+    // Switch views: the rig now sends the other camera.
+    current.store(1, Ordering::Relaxed);
+    std::thread::sleep(Duration::from_millis(100));
+    let second = shoot(&chromium, &url, &tmp, "solid-1");
+    assert_eq!(second.attr("camera").as_deref(), Some("1"));
+    let centre1 = project(&cams[1], Point3::origin(), w, h);
+    assert!((centre1.0 - centre0.0).abs() > 100.0);
+    assert!(is_object(second.pixel(centre1)));
+    assert!(is_background(second.pixel(centre0)), "old view still drawn");
+    assert_ne!(first.image, second.image);
+    assert!(second.dom.contains("Camera-1"));
+
+    // Hidden-line wireframe: the face interior is background, the outline is
+    // drawn in the object's colour.
+    let wire = shoot(&chromium, &format!("{url}?mode=wire"), &tmp, "wire-1");
+    assert_eq!(wire.attr("mode").as_deref(), Some("wire"));
+    assert!(is_background(wire.pixel(centre1)), "wireframe face filled");
+    let (solid_px, wire_px) = (second.object_pixels(), wire.object_pixels());
+    assert!(wire_px > 50, "no wireframe lines ({wire_px} pixels)");
+    assert!(
+        wire_px * 4 < solid_px,
+        "wireframe {wire_px} vs solid {solid_px} object pixels"
+    );
+
+    stop.store(true, Ordering::Relaxed);
+    publisher.join().unwrap();
+    assert!(web.stats().published > 0);
+}
