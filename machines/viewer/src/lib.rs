@@ -29,9 +29,31 @@
 //! ```
 //!
 //! - [`WebViewer`]: `start(addr, scene)`, `url()`, `publish(&update)` (never
-//!   blocks: a slow page drops old updates), `shutdown()` or drop.
-//! - [`Geomview`]: a geomview process fed GCL on its standard input;
-//!   [`gcl`] makes the text (OOGL geometry once, `xform-set` per update).
+//!   blocks: a slow page drops old updates), `stats()`, `shutdown()` or drop.
+//! - [`Geomview`]: `spawn(Geomview::command(), &scene)` starts
+//!   `geomview -nopanels -c -` and feeds it GCL on its standard input;
+//!   `publish(&update)` (never blocks either), `send(gcl)` for raw commands,
+//!   `shutdown()` or drop. [`gcl`] makes the text (OOGL geometry once,
+//!   `xform-set` per update).
+//! - [`ViewSink`]: what both have in common, for a rig that drives either or
+//!   both (`Vec<Box<dyn ViewSink>>`).
+//!
+//! From the view controller (`machines::view`), an update is its
+//! `ViewFrame` plus the current viewpoint's index and the supervisors'
+//! states:
+//!
+//! ```text
+//! ViewUpdate {
+//!     time_s,
+//!     camera: Camera::new(actions.views.current, frame.camera),
+//!     poses: frame.objects.iter().map(|o| (o.name.clone(), o.pose)).collect(),
+//!     states: vec![("teleop".into(), teleop_state), ...],
+//! }
+//! ```
+//!
+//! Scene meshes come from the workcell's `.cao` models with
+//! [`Mesh::from_cao`] or [`Mesh::from_model`] (a `vision::ObjectModel`), or
+//! [`Mesh::cuboid`].
 
 pub mod gcl;
 pub mod geomview;
@@ -40,5 +62,37 @@ pub mod web;
 pub mod wire;
 
 pub use geomview::Geomview;
+
+/// Something the view controller's frames are published to: the web viewer,
+/// geomview, or a list of them. `publish` never blocks on the renderer.
+pub trait ViewSink: Send + Sync {
+    fn publish(&self, update: &ViewUpdate);
+}
+
+impl ViewSink for WebViewer {
+    fn publish(&self, update: &ViewUpdate) {
+        WebViewer::publish(self, update);
+    }
+}
+
+impl ViewSink for Geomview {
+    fn publish(&self, update: &ViewUpdate) {
+        Geomview::publish(self, update);
+    }
+}
+
+impl<S: ViewSink> ViewSink for Vec<S> {
+    fn publish(&self, update: &ViewUpdate) {
+        for s in self {
+            s.publish(update);
+        }
+    }
+}
+
+impl<S: ViewSink + ?Sized> ViewSink for Box<S> {
+    fn publish(&self, update: &ViewUpdate) {
+        (**self).publish(update);
+    }
+}
 pub use scene::{Camera, Mesh, MeshError, Scene, SceneError, SceneObject, ViewUpdate};
 pub use web::{WebStats, WebViewer};

@@ -316,6 +316,21 @@ mod tests {
     }
 
     #[test]
+    fn castle_cao_model_converts() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../../shared/data/visp-castle-simu/Models/chateau.cao"
+        );
+        if !Path::new(path).exists() {
+            eprintln!("skipped: {path} not found");
+            return;
+        }
+        let mesh = Mesh::from_cao(path).unwrap();
+        assert!(!mesh.faces.is_empty() && mesh.vertices.len() >= 3);
+        assert_eq!(mesh.validate(), Ok(()));
+    }
+
+    #[test]
     fn missing_cao_file_is_an_error() {
         assert!(Mesh::from_cao("/nonexistent/model.cao").is_err());
     }

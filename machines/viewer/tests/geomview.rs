@@ -131,6 +131,10 @@ fn geomview_draws_the_scene_from_the_camera() {
         ));
         assert!(gv.flush(Duration::from_secs(10)), "geomview pipe");
         shots.push(wait_for_ppm(&file));
+        // For a look by hand: VIEWER_TEST_SHOTS=/some/dir keeps the snapshots.
+        if let Some(dir) = std::env::var_os("VIEWER_TEST_SHOTS") {
+            let _ = shots[k].save(Path::new(&dir).join(format!("geomview-{k}.png")));
+        }
         assert!(gv.is_running(), "geomview exited");
     }
     let log = std::fs::read_to_string(tmp.path().join("geomview.log")).unwrap_or_default();

@@ -127,7 +127,42 @@ fn shoot(chromium: &std::path::Path, url: &str, tmp: &TempDir, tag: &str) -> Sho
         .unwrap_or_else(|e| panic!("screenshot {}: {e}", png.display()))
         .to_rgb8();
     assert_eq!(image.dimensions(), WINDOW, "screenshot size");
+    // For a look by hand: VIEWER_TEST_SHOTS=/some/dir keeps the screenshots.
+    if let Some(dir) = std::env::var_os("VIEWER_TEST_SHOTS") {
+        let _ = std::fs::copy(&png, std::path::Path::new(&dir).join(format!("{tag}.png")));
+    }
     Shot { dom, image }
+}
+
+/// A shot in which the page shows `camera` in `mode`. Headless Chromium
+/// takes its screenshot when virtual time runs out, which on a loaded machine
+/// can come before the stream's first update: then it is asked again.
+fn shot_showing(
+    chromium: &std::path::Path,
+    url: &str,
+    tmp: &TempDir,
+    tag: &str,
+    camera: &str,
+    mode: &str,
+) -> Shot {
+    let mut last = None;
+    for attempt in 0..3 {
+        let shot = shoot(chromium, url, tmp, &format!("{tag}-{attempt}"));
+        let updates: u64 = shot
+            .attr("updates")
+            .and_then(|u| u.parse().ok())
+            .unwrap_or(0);
+        if updates >= 1
+            && shot.attr("camera").as_deref() == Some(camera)
+            && shot.attr("mode").as_deref() == Some(mode)
+        {
+            return shot;
+        }
+        eprintln!("attempt {attempt}: page not showing camera {camera} yet, again");
+        last = Some(shot);
+    }
+    let dom = last.map(|s| s.dom).unwrap_or_default();
+    panic!("page never showed camera {camera} in {mode} mode:\n{dom}");
 }
 
 #[test]
@@ -175,11 +210,7 @@ fn page_receives_poses_switches_views_and_toggles_wireframe() {
     let tmp = TempDir::new("browser");
     let url = web.url();
 
-    let first = shoot(&chromium, &url, &tmp, "solid-0");
-    let updates: u64 = first.attr("updates").unwrap().parse().unwrap();
-    assert!(updates >= 1, "no update reached the page:\n{}", first.dom);
-    assert_eq!(first.attr("camera").as_deref(), Some("0"));
-    assert_eq!(first.attr("mode").as_deref(), Some("solid"));
+    let first = shot_showing(&chromium, &url, &tmp, "solid-0", "0", "solid");
     assert!(
         first.dom.contains("Teleoperating"),
         "supervisor states not shown"
@@ -200,8 +231,7 @@ fn page_receives_poses_switches_views_and_toggles_wireframe() {
     // Switch views: the rig now sends the other camera.
     current.store(1, Ordering::Relaxed);
     std::thread::sleep(Duration::from_millis(100));
-    let second = shoot(&chromium, &url, &tmp, "solid-1");
-    assert_eq!(second.attr("camera").as_deref(), Some("1"));
+    let second = shot_showing(&chromium, &url, &tmp, "solid-1", "1", "solid");
     let centre1 = project(&cams[1], Point3::origin(), w, h);
     assert!((centre1.0 - centre0.0).abs() > 100.0);
     assert!(is_object(second.pixel(centre1)));
@@ -211,8 +241,14 @@ fn page_receives_poses_switches_views_and_toggles_wireframe() {
 
     // Hidden-line wireframe: the face interior is background, the outline is
     // drawn in the object's colour.
-    let wire = shoot(&chromium, &format!("{url}?mode=wire"), &tmp, "wire-1");
-    assert_eq!(wire.attr("mode").as_deref(), Some("wire"));
+    let wire = shot_showing(
+        &chromium,
+        &format!("{url}?mode=wire"),
+        &tmp,
+        "wire-1",
+        "1",
+        "wire",
+    );
     assert!(is_background(wire.pixel(centre1)), "wireframe face filled");
     let (solid_px, wire_px) = (second.object_pixels(), wire.object_pixels());
     assert!(wire_px > 50, "no wireframe lines ({wire_px} pixels)");
