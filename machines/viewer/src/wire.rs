@@ -6,17 +6,21 @@
 //!
 //! ```text
 //! {"type":"scene","objects":[{"name":..,"colour":[r,g,b],
-//!   "vertices":[[x,y,z],..],"faces":[[i,j,k,..],..],"edges":[[a,b],..]}]}
+//!   "vertices":[[x,y,z],..],"faces":[[i,j,k,..],..],"edges":[[a,b],..],
+//!   "triangles":[[i,j,k,face],..]}]}
 //! {"type":"update","time_s":..,"camera":{"id":..,"fov_y_deg":..,"pose":POSE},
 //!   "poses":[{"name":..,"pose":POSE}],"states":[{"machine":..,"state":..}]}
 //! ```
 //!
-//! `POSE` is `{"r":[9 numbers, row-major],"t":[x,y,z]}`, the world-from-frame
+//! `triangles` cover the faces (concave ones ear-clipped), counter-clockwise
+//! from outside like the faces, each with the index of its face; `edges` are the faces' unique boundary
+//! segments. `POSE` is `{"r":[9 numbers, row-major],"t":[x,y,z]}`, the world-from-frame
 //! rotation matrix and translation.
 
-use crate::scene::{Scene, ViewUpdate};
-use nalgebra::Isometry3;
+use crate::scene::{Mesh, Scene, ViewUpdate};
+use nalgebra::{Isometry3, Point3, Unit};
 use serde::Serialize;
+use vision::model::{newell_normal, triangulate_polygon};
 
 #[derive(Serialize)]
 struct Pose {
@@ -49,6 +53,7 @@ struct SceneObjectMsg<'a> {
     vertices: &'a [[f64; 3]],
     faces: &'a [Vec<usize>],
     edges: Vec<[usize; 2]>,
+    triangles: Vec<[usize; 4]>,
 }
 
 #[derive(Serialize)]
@@ -85,6 +90,28 @@ struct UpdateMsg<'a> {
     states: Vec<StateMsg<'a>>,
 }
 
+/// Triangles covering every face: vertex indices of the mesh and the face's
+/// index. Faces of no area are left out.
+pub fn triangles(mesh: &Mesh) -> Vec<[usize; 4]> {
+    let mut out = Vec::new();
+    for (fi, face) in mesh.faces.iter().enumerate() {
+        let Some(points) = face
+            .iter()
+            .map(|&i| mesh.vertices.get(i).map(|v| Point3::from(*v)))
+            .collect::<Option<Vec<_>>>()
+        else {
+            continue;
+        };
+        let Some(normal) = Unit::try_new(newell_normal(&points), 1e-12) else {
+            continue;
+        };
+        for t in triangulate_polygon(&points, &normal) {
+            out.push([face[t[0]], face[t[1]], face[t[2]], fi]);
+        }
+    }
+    out
+}
+
 /// The `scene` message.
 pub fn scene_message(scene: &Scene) -> String {
     let msg = SceneMsg {
@@ -97,6 +124,7 @@ pub fn scene_message(scene: &Scene) -> String {
                 vertices: &o.mesh.vertices,
                 faces: &o.mesh.faces,
                 edges: o.mesh.edges(),
+                triangles: triangles(&o.mesh),
             })
             .collect(),
     };
@@ -134,7 +162,7 @@ pub fn update_message(update: &ViewUpdate) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{Camera, Mesh, SceneObject};
+    use crate::scene::{Camera, SceneObject};
     use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
     #[test]
@@ -179,6 +207,35 @@ mod tests {
             .collect();
         assert_eq!(r, vec![0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
         insta::assert_snapshot!(text);
+    }
+
+    #[test]
+    fn concave_faces_are_ear_clipped_and_degenerate_ones_dropped() {
+        // An L-shaped hexagon: a fan from vertex 0 would cover the notch.
+        let l = Mesh {
+            vertices: vec![
+                [0.0, 0.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [2.0, 1.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [1.0, 2.0, 0.0],
+                [0.0, 2.0, 0.0],
+            ],
+            faces: vec![vec![0, 1, 2, 3, 4, 5], vec![0, 1, 0]],
+        };
+        let tris = triangles(&l);
+        assert_eq!(tris.len(), 4);
+        let area: f64 = tris
+            .iter()
+            .map(|t| {
+                assert_eq!(t[3], 0);
+                let [a, b, c] = [t[0], t[1], t[2]].map(|i| Point3::from(l.vertices[i]));
+                (b - a).cross(&(c - a)).z / 2.0
+            })
+            .inspect(|&a| assert!(a > 0.0, "clockwise triangle"))
+            .sum();
+        assert!((area - 3.0).abs() < 1e-12);
+        assert_eq!(triangles(&Mesh::cuboid([1.0; 3])).len(), 12);
     }
 
     #[test]

@@ -16,6 +16,11 @@ use std::time::Duration;
 use viewer::{Camera, Mesh, Scene, SceneObject, ViewUpdate, WebViewer};
 
 const COLOUR: [u8; 3] = [240, 120, 20];
+const PEG_COLOUR: [u8; 3] = [40, 200, 60];
+/// The peg runs through the box along z, 0.05 m out of either face, offset
+/// in y so the box's centre stays in sight.
+const PEG_HALF: [f64; 3] = [0.01, 0.01, 0.1];
+const PEG_Y: f64 = 0.03;
 const BACKGROUND: [u8; 3] = [30, 34, 38];
 const WINDOW: (u32, u32) = (800, 600);
 const HALF: f64 = 0.05;
@@ -79,6 +84,16 @@ impl Shot {
 
 fn is_object([r, g, b]: [u8; 3]) -> bool {
     r > 120 && r > g + 30 && g > b + 20
+}
+
+fn is_peg([r, g, b]: [u8; 3]) -> bool {
+    // Any shade: the peg's side is seen at a grazing angle.
+    g > 50 && g > r + 25 && g > b + 25
+}
+
+/// Any peg pixel within 2 px of `at`.
+fn peg_near(shot: &Shot, (u, v): (f64, f64)) -> bool {
+    (-2..=2).any(|dy| (-2..=2).any(|dx| is_peg(shot.pixel((u + f64::from(dx), v + f64::from(dy))))))
 }
 
 fn is_background(p: [u8; 3]) -> bool {
@@ -174,11 +189,18 @@ fn page_receives_poses_switches_views_and_toggles_wireframe() {
         return;
     };
     let scene = Scene {
-        objects: vec![SceneObject {
-            name: "box".into(),
-            mesh: Mesh::cuboid([HALF; 3]),
-            colour: COLOUR,
-        }],
+        objects: vec![
+            SceneObject {
+                name: "box".into(),
+                mesh: Mesh::cuboid([HALF; 3]),
+                colour: COLOUR,
+            },
+            SceneObject {
+                name: "peg".into(),
+                mesh: Mesh::cuboid(PEG_HALF),
+                colour: PEG_COLOUR,
+            },
+        ],
     };
     let web = Arc::new(WebViewer::start("127.0.0.1:0".parse().unwrap(), scene).unwrap());
     let cams = cameras();
@@ -193,7 +215,10 @@ fn page_receives_poses_switches_views_and_toggles_wireframe() {
                 web.publish(&ViewUpdate {
                     time_s: f64::from(k) * 0.02,
                     camera: cams[current.load(Ordering::Relaxed)],
-                    poses: vec![("box".into(), Isometry3::identity())],
+                    poses: vec![
+                        ("box".into(), Isometry3::identity()),
+                        ("peg".into(), Isometry3::translation(0.0, PEG_Y, 0.0)),
+                    ],
                     states: vec![
                         ("teleop".into(), "Teleoperating".into()),
                         (
@@ -238,6 +263,21 @@ fn page_receives_poses_switches_views_and_toggles_wireframe() {
     assert!(is_background(second.pixel(centre0)), "old view still drawn");
     assert_ne!(first.image, second.image);
     assert!(second.dom.contains("Camera-1"));
+    // Depth is per pixel: the peg's side shows where it stands out in front
+    // of the box's face (a painter's sort by face would paint the face over
+    // it), and not where it is inside the box.
+    let side = |z: f64| project(&cams[1], Point3::new(PEG_HALF[0], PEG_Y, z), w, h);
+    let (out_front, inside_box) = (side(-0.08), side(0.0));
+    assert!(
+        is_peg(second.pixel(out_front)),
+        "{:?}",
+        second.pixel(out_front)
+    );
+    assert!(
+        is_object(second.pixel(inside_box)),
+        "{:?}",
+        second.pixel(inside_box)
+    );
 
     // Hidden-line wireframe: the face interior is background, the outline is
     // drawn in the object's colour.
@@ -256,6 +296,13 @@ fn page_receives_poses_switches_views_and_toggles_wireframe() {
         wire_px * 4 < solid_px,
         "wireframe {wire_px} vs solid {solid_px} object pixels"
     );
+    // Hidden lines: the peg's edge shows in front of the box, not inside it.
+    let edge = |z: f64| {
+        let y = PEG_Y + PEG_HALF[1];
+        project(&cams[1], Point3::new(PEG_HALF[0], y, z), w, h)
+    };
+    assert!(peg_near(&wire, edge(-0.08)), "visible peg edge missing");
+    assert!(!peg_near(&wire, edge(0.0)), "hidden peg edge drawn");
 
     stop.store(true, Ordering::Relaxed);
     publisher.join().unwrap();

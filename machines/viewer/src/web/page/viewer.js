@@ -1,14 +1,15 @@
 // The web viewer page: draws the workcell from the virtual camera.
 //
 // Messages (see the crate's wire module): one `scene` on connect, then
-// `update`s with the camera, object poses and supervisor states. Drawing is a
-// painter's algorithm over back-face-culled, near-clipped polygons, far to
-// near: "solid" fills each face with its object colour shaded by a headlight;
-// "wire" fills faces with the background and strokes their edges, which hides
-// the lines behind nearer faces (hidden-line wireframe).
+// `update`s with the camera, object poses and supervisor states. Drawing is
+// a small software z-buffer over back-face-culled, near-clipped triangles:
+// "solid" fills each with its object colour lit along the optic axis; "wire"
+// fills the depth buffer only and then draws the face edges where no nearer
+// surface hides them (hidden-line wireframe). Objects may interpenetrate
+// (a peg in its hole) and still be drawn right.
 "use strict";
 (function () {
-  const BG = "rgb(30,34,38)";
+  const BG = [30, 34, 38];
   const NEAR = 0.01; // m: the near clipping plane
   const IDENTITY = { r: [1, 0, 0, 0, 1, 0, 0, 0, 1], t: [0, 0, 0] };
 
@@ -91,71 +92,170 @@
     return out;
   }
 
-  function rgb(c, k) {
+  // Colours as 32-bit pixels in the canvas's RGBA byte order.
+  const littleEndian = new Uint8Array(new Uint32Array([1]).buffer)[0] === 1;
+  function pixel(c, k) {
     const f = (x) => Math.max(0, Math.min(255, Math.round(x * k)));
-    return `rgb(${f(c[0])},${f(c[1])},${f(c[2])})`;
+    const [r, g, b] = [f(c[0]), f(c[1]), f(c[2])];
+    return littleEndian
+      ? ((255 << 24) | (b << 16) | (g << 8) | r) >>> 0
+      : ((r << 24) | (g << 16) | (b << 8) | 255) >>> 0;
+  }
+  const BG_PIXEL = pixel(BG, 1);
+
+  // The frame buffers, kept while the canvas size stays.
+  const fb = { w: 0, h: 0, image: null, px: null, depth: null, owner: null };
+  function buffers(w, h) {
+    if (fb.w !== w || fb.h !== h) {
+      fb.w = w;
+      fb.h = h;
+      fb.image = ctx.createImageData(w, h);
+      fb.px = new Uint32Array(fb.image.data.buffer);
+      fb.depth = new Float32Array(w * h);
+      fb.owner = new Int32Array(w * h);
+    }
+    fb.px.fill(BG_PIXEL);
+    fb.depth.fill(0); // 1/z: 0 is infinitely far
+    fb.owner.fill(-1); // which face (scene-wide index) a pixel shows
+    return fb;
   }
 
+  // One triangle [x, y, 1/z] x 3 into the buffers (nearest wins). 1/z is
+  // affine in screen coordinates, so interpolating it is exact.
+  function fillTriangle(b, a, c, d, colour, face) {
+    const area = (c[0] - a[0]) * (d[1] - a[1]) - (c[1] - a[1]) * (d[0] - a[0]);
+    if (!(Math.abs(area) > 1e-9)) return 0;
+    const x0 = Math.max(0, Math.floor(Math.min(a[0], c[0], d[0])));
+    const x1 = Math.min(b.w - 1, Math.ceil(Math.max(a[0], c[0], d[0])));
+    const y0 = Math.max(0, Math.floor(Math.min(a[1], c[1], d[1])));
+    const y1 = Math.min(b.h - 1, Math.ceil(Math.max(a[1], c[1], d[1])));
+    const s = area > 0 ? 1 : -1;
+    // Pixels on a shared edge must not fall between both triangles.
+    const eps = -1e-7 * Math.abs(area);
+    let n = 0;
+    for (let y = y0; y <= y1; y++) {
+      const py = y + 0.5;
+      for (let x = x0; x <= x1; x++) {
+        const px = x + 0.5;
+        const w0 = s * ((d[0] - c[0]) * (py - c[1]) - (d[1] - c[1]) * (px - c[0]));
+        const w1 = s * ((a[0] - d[0]) * (py - d[1]) - (a[1] - d[1]) * (px - d[0]));
+        const w2 = s * ((c[0] - a[0]) * (py - a[1]) - (c[1] - a[1]) * (px - a[0]));
+        if (w0 < eps || w1 < eps || w2 < eps) continue;
+        const iz = (w0 * a[2] + w1 * c[2] + w2 * d[2]) / (s * area);
+        const i = y * b.w + x;
+        if (iz > b.depth[i]) {
+          b.depth[i] = iz;
+          b.px[i] = colour;
+          b.owner[i] = face;
+          n++;
+        }
+      }
+    }
+    return n;
+  }
+
+  // Hidden-line test: a line pixel shows where it lies on one of the edge's
+  // own faces, or where nothing nearer covers it (a small bias for depth
+  // rounding).
+  const LINE_BIAS = 1e-4;
+  function lineVisible(b, i, iz, faces) {
+    return faces.includes(b.owner[i]) || iz * (1 + LINE_BIAS) >= b.depth[i];
+  }
+
+  // A segment [x, y, 1/z] x 2, two pixels wide, where not hidden. Pixels are
+  // collected first, so the line does not hide itself.
+  function drawLine(b, p, q, colour, faces, out) {
+    const steps = Math.ceil(Math.max(Math.abs(q[0] - p[0]), Math.abs(q[1] - p[1])));
+    if (!(steps < 1e5)) return; // not finite, or absurdly long
+    for (let k = 0; k <= steps; k++) {
+      const t = steps === 0 ? 0 : k / steps;
+      const x = Math.floor(p[0] + t * (q[0] - p[0]));
+      const y = Math.floor(p[1] + t * (q[1] - p[1]));
+      const iz = p[2] + t * (q[2] - p[2]);
+      for (const [dx, dy] of [[0, 0], [1, 0], [0, 1]]) {
+        const xx = x + dx, yy = y + dy;
+        if (xx < 0 || yy < 0 || xx >= b.w || yy >= b.h) continue;
+        const i = yy * b.w + xx;
+        if (lineVisible(b, i, iz, faces)) out.push(i, colour);
+      }
+    }
+  }
+
+  // Clip the segment to z >= NEAR; null when wholly behind.
+  function clipSegment(a, b) {
+    if (a[2] < NEAR && b[2] < NEAR) return null;
+    const cut = (p, q) => {
+      const s = (NEAR - p[2]) / (q[2] - p[2]);
+      return [p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1]), NEAR];
+    };
+    if (a[2] < NEAR) return [cut(a, b), b];
+    if (b[2] < NEAR) return [a, cut(b, a)];
+    return [a, b];
+  }
+
+  // Z-buffered drawing: every front-facing triangle fills the depth buffer
+  // (in its shaded colour, or the background for the wireframe); then, for
+  // the wireframe, the face edges are drawn where no surface hides them.
   function render() {
     const dpr = window.devicePixelRatio || 1;
-    const w = canvas.clientWidth, h = canvas.clientHeight;
-    if (canvas.width !== Math.round(w * dpr) || canvas.height !== Math.round(h * dpr)) {
-      canvas.width = Math.round(w * dpr);
-      canvas.height = Math.round(h * dpr);
+    const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
+    const h = Math.max(1, Math.round(canvas.clientHeight * dpr));
+    if (canvas.width !== w || canvas.height !== h) {
+      canvas.width = w;
+      canvas.height = h;
     }
-    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    ctx.fillStyle = BG;
-    ctx.fillRect(0, 0, w, h);
+    const b = buffers(w, h);
     view.drawn = 0;
     const cam = view.camera;
-    if (!cam) return;
-    let fov = Number.isFinite(cam.fov_y_deg) ? cam.fov_y_deg : 40;
-    fov = Math.max(1, Math.min(170, fov));
-    const f = (h / 2) / Math.tan((fov * Math.PI) / 360);
-    const polys = [];
-    for (const obj of view.objects) {
-      const pose = view.poses.get(obj.name) || IDENTITY;
-      const pts = obj.vertices.map((v) => applyInverse(cam.pose, apply(pose, v)));
-      for (const face of obj.faces) {
-        const poly = face.map((i) => pts[i]);
-        if (poly.length < 3 || poly.some((p) => !p)) continue;
-        const n = newell(poly);
-        const c = mean(poly);
-        const facing = -dot(n, c);
-        if (!(facing > 0)) continue; // back face (the camera is at the origin)
-        const clipped = clipNear(poly);
-        if (clipped.length < 3) continue;
-        polys.push({
-          depth: mean(clipped)[2],
-          shade: facing / (norm(n) * norm(c) || 1),
-          colour: obj.colour,
-          pts: clipped.map((p) => [w / 2 + (f * p[0]) / p[2], h / 2 + (f * p[1]) / p[2]]),
+    if (cam) {
+      let fov = Number.isFinite(cam.fov_y_deg) ? cam.fov_y_deg : 40;
+      fov = Math.max(1, Math.min(170, fov));
+      const f = (h / 2) / Math.tan((fov * Math.PI) / 360);
+      const project = (p) => [w / 2 + (f * p[0]) / p[2], h / 2 + (f * p[1]) / p[2], 1 / p[2]];
+      const wire = view.mode === "wire";
+      const camPts = view.objects.map((obj) => {
+        const pose = view.poses.get(obj.name) || IDENTITY;
+        return obj.vertices.map((v) => applyInverse(cam.pose, apply(pose, v)));
+      });
+      view.objects.forEach((obj, k) => {
+        const pts = camPts[k];
+        for (const t of obj.triangles) {
+          const tri = [pts[t[0]], pts[t[1]], pts[t[2]]];
+          if (tri.some((p) => !p)) continue;
+          const n = newell(tri);
+          const c = mean(tri);
+          const facing = -dot(n, c);
+          if (!(facing > 0)) continue; // back face (the camera is at the origin)
+          const poly = clipNear(tri);
+          if (poly.length < 3) continue;
+          const colour = wire
+            ? BG_PIXEL
+            : pixel(obj.colour, 0.3 + 0.7 * Math.max(0, -n[2] / (norm(n) || 1)));
+          const s = poly.map(project);
+          let filled = 0;
+          const face = obj.faceBase + t[3];
+          for (let i = 1; i + 1 < s.length; i++) {
+            filled += fillTriangle(b, s[0], s[i], s[i + 1], colour, face);
+          }
+          if (filled > 0) view.drawn++;
+        }
+      });
+      if (wire) {
+        const out = [];
+        view.objects.forEach((obj, k) => {
+          const pts = camPts[k];
+          const colour = pixel(obj.colour, 1);
+          for (const e of obj.edges) {
+            const [i, j] = e.ends;
+            if (!pts[i] || !pts[j]) continue;
+            const seg = clipSegment(pts[i], pts[j]);
+            if (seg) drawLine(b, project(seg[0]), project(seg[1]), colour, e.faces, out);
+          }
         });
+        for (let i = 0; i < out.length; i += 2) b.px[out[i]] = out[i + 1];
       }
     }
-    polys.sort((a, b) => b.depth - a.depth);
-    ctx.lineJoin = "round";
-    for (const p of polys) {
-      ctx.beginPath();
-      ctx.moveTo(p.pts[0][0], p.pts[0][1]);
-      for (let i = 1; i < p.pts.length; i++) ctx.lineTo(p.pts[i][0], p.pts[i][1]);
-      ctx.closePath();
-      if (view.mode === "wire") {
-        ctx.fillStyle = BG;
-        ctx.fill();
-        ctx.strokeStyle = rgb(p.colour, 1);
-        ctx.lineWidth = 1.5;
-        ctx.stroke();
-      } else {
-        const fill = rgb(p.colour, 0.3 + 0.7 * p.shade);
-        ctx.fillStyle = fill;
-        ctx.fill();
-        ctx.strokeStyle = fill; // closes the seams between faces
-        ctx.lineWidth = 1;
-        ctx.stroke();
-      }
-    }
-    view.drawn = polys.length;
+    ctx.putImageData(b.image, 0, 0);
   }
 
   function showPanel() {
@@ -180,7 +280,7 @@
     );
     const status =
       `updates=${view.updates} camera=${camId} mode=${view.mode} time=${time} ` +
-      `objects=${view.objects.length} faces=${view.drawn}`;
+      `objects=${view.objects.length} triangles=${view.drawn}`;
     document.getElementById("status").textContent = status;
     document.title = `viewer: ${status}`;
     document.body.dataset.updates = String(view.updates);
@@ -194,16 +294,39 @@
     showPanel();
   }
 
+  // Each edge with the (scene-wide) indices of the faces it bounds, for the
+  // hidden-line test.
+  function edgesWithFaces(faces, faceBase) {
+    const byKey = new Map();
+    faces.forEach((f, fi) => {
+      for (let k = 0; k < f.length; k++) {
+        const a = f[k], b = f[(k + 1) % f.length];
+        if (a === b) continue;
+        const key = a < b ? `${a},${b}` : `${b},${a}`;
+        if (!byKey.has(key)) byKey.set(key, { ends: [Math.min(a, b), Math.max(a, b)], faces: [] });
+        byKey.get(key).faces.push(faceBase + fi);
+      }
+    });
+    return [...byKey.values()];
+  }
+
   function onScene(msg) {
-    view.objects = (msg.objects || []).filter(
-      (o) => o && Array.isArray(o.vertices) && Array.isArray(o.faces)
-    ).map((o) => ({
-      name: String(o.name),
-      colour: finiteArray(o.colour, 3) ? o.colour : [200, 200, 200],
-      vertices: o.vertices.filter((v) => finiteArray(v, 3)).length === o.vertices.length
-        ? o.vertices : [],
-      faces: o.faces.filter(Array.isArray),
-    }));
+    let faceBase = 0;
+    view.objects = (msg.objects || [])
+      .filter((o) => o && Array.isArray(o.vertices) && Array.isArray(o.faces))
+      .map((o) => {
+        const faces = o.faces.filter(Array.isArray);
+        const obj = {
+          name: String(o.name),
+          colour: finiteArray(o.colour, 3) ? o.colour : [200, 200, 200],
+          vertices: o.vertices.every((v) => finiteArray(v, 3)) ? o.vertices : [],
+          triangles: (o.triangles || []).filter((t) => finiteArray(t, 4)),
+          edges: edgesWithFaces(faces, faceBase),
+          faceBase,
+        };
+        faceBase += faces.length;
+        return obj;
+      });
   }
 
   function onUpdate(msg) {
