@@ -192,19 +192,29 @@ impl Geomview {
             lock(&self.shared.queue).closed = true;
         }
         self.shared.wake.notify_one();
-        if let Some(w) = self.writer.take() {
-            let _ = w.join();
+        // Geomview gets QUIT_GRACE to take the rest of the pipe and exit;
+        // killing it also frees a writer stuck on a full pipe.
+        let start = Instant::now();
+        let mut exited = false;
+        while start.elapsed() < QUIT_GRACE {
+            let writer_done = self.writer.as_ref().is_none_or(JoinHandle::is_finished);
+            exited = matches!(
+                self.child.as_mut().map(Child::try_wait),
+                Some(Ok(Some(_))) | None
+            );
+            if writer_done && exited {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
         }
         if let Some(mut child) = self.child.take() {
-            let start = Instant::now();
-            while start.elapsed() < QUIT_GRACE {
-                if let Ok(Some(_)) = child.try_wait() {
-                    return;
-                }
-                std::thread::sleep(Duration::from_millis(10));
+            if !exited {
+                let _ = child.kill();
             }
-            let _ = child.kill();
             let _ = child.wait();
+        }
+        if let Some(w) = self.writer.take() {
+            let _ = w.join();
         }
     }
 }

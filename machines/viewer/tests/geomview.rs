@@ -101,13 +101,7 @@ fn geomview_draws_the_scene_from_the_camera() {
         .arg("-noinit")
         .env("DISPLAY", &x.display)
         .stderr(log);
-    let scene = Scene {
-        objects: vec![SceneObject {
-            name: "box".into(),
-            mesh: Mesh::cuboid([HALF; 3]),
-            colour: [240, 120, 20],
-        }],
-    };
+    let scene = one_box();
     let mut gv = Geomview::spawn(command, &scene).expect("spawn geomview");
     let cams = [
         Camera::new(0, Isometry3::translation(0.0, 0.0, -0.5)),
@@ -161,4 +155,78 @@ fn geomview_draws_the_scene_from_the_camera() {
                 .unwrap_or(true),
         "geomview still running after shutdown"
     );
+}
+
+fn one_box() -> Scene {
+    Scene {
+        objects: vec![SceneObject {
+            name: "box".into(),
+            mesh: Mesh::cuboid([HALF; 3]),
+            colour: [240, 120, 20],
+        }],
+    }
+}
+
+#[test]
+fn the_pipe_carries_scene_updates_and_commands_in_order() {
+    let tmp = TempDir::new("gcl-pipe");
+    let out = tmp.path().join("stream.gcl");
+    // A stand-in for geomview that keeps what it is sent.
+    let mut cat = Command::new("sh");
+    cat.arg("-c").arg(format!("cat > '{}'", out.display()));
+    let scene = one_box();
+    let gv = Geomview::spawn(cat, &scene).unwrap();
+    let update = |t: f64| ViewUpdate {
+        time_s: t,
+        camera: Camera::new(0, Isometry3::translation(0.0, 0.0, -t)),
+        poses: vec![("box".into(), Isometry3::translation(t, 0.0, 0.0))],
+        states: vec![],
+    };
+    gv.publish(&update(1.0));
+    gv.send("(echo hello)\n");
+    gv.publish(&update(2.0));
+    assert!(gv.flush(Duration::from_secs(5)));
+    gv.shutdown();
+    let text = std::fs::read_to_string(&out).unwrap();
+    let expected = [
+        viewer::gcl::scene_commands(&scene),
+        viewer::gcl::update_commands(&update(1.0)),
+        "(echo hello)\n".to_string(),
+        viewer::gcl::update_commands(&update(2.0)),
+        "(quit)\n".to_string(),
+    ]
+    .concat();
+    assert_eq!(text, expected);
+}
+
+#[test]
+fn a_geomview_that_stops_reading_neither_blocks_publish_nor_shutdown() {
+    // Reads nothing: the pipe fills and the writer thread blocks.
+    let mut stuck = Command::new("sleep");
+    stuck.arg("30");
+    let gv = Geomview::spawn(stuck, &one_box()).unwrap();
+    let mut u = ViewUpdate::default();
+    u.poses = (0..2000)
+        .map(|i| (format!("object-{i}"), Isometry3::identity()))
+        .collect();
+    let start = std::time::Instant::now();
+    for k in 0..200 {
+        u.time_s = f64::from(k);
+        gv.publish(&u);
+    }
+    assert!(gv.dropped() > 0, "updates should have been coalesced");
+    gv.shutdown();
+    assert!(
+        start.elapsed() < Duration::from_secs(10),
+        "blocked for {:?}",
+        start.elapsed()
+    );
+}
+
+#[test]
+fn a_missing_program_is_an_error() {
+    let e = Geomview::spawn(Geomview::command_for("/nonexistent/geomview"), &one_box())
+        .err()
+        .unwrap();
+    assert_eq!(e.kind(), std::io::ErrorKind::NotFound);
 }

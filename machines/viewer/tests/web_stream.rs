@@ -153,6 +153,31 @@ fn a_client_that_never_reads_does_not_block_publish() {
 }
 
 #[test]
+fn shutdown_does_not_wait_for_a_silent_connection() {
+    let web = WebViewer::start(local(), scene()).unwrap();
+    // Connected, but never sends its request.
+    let mut silent = TcpStream::connect(web.addr()).unwrap();
+    silent
+        .set_read_timeout(Some(Duration::from_secs(5)))
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(100));
+    let start = std::time::Instant::now();
+    web.shutdown();
+    // Well under the 5 s the server would wait for a request head.
+    assert!(
+        start.elapsed() < Duration::from_secs(3),
+        "{:?}",
+        start.elapsed()
+    );
+    let mut buf = [0u8; 16];
+    assert_eq!(
+        silent.read(&mut buf).unwrap_or(0),
+        0,
+        "connection still open"
+    );
+}
+
+#[test]
 fn client_that_closes_is_forgotten() {
     let web = WebViewer::start(local(), scene()).unwrap();
     let mut ws = connect(&web);

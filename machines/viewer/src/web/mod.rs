@@ -16,8 +16,9 @@ mod http;
 
 use crate::scene::{Scene, ViewUpdate};
 use crate::wire;
+use std::collections::BTreeMap;
 use std::io::{self, Cursor, Read, Write};
-use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
 use std::thread::JoinHandle;
@@ -33,6 +34,8 @@ const POLL: Duration = Duration::from_millis(20);
 const READ_POLL: Duration = Duration::from_millis(1);
 /// A client that cannot take one message in this long is dropped.
 const WRITE_TIMEOUT: Duration = Duration::from_secs(5);
+/// How long shutdown waits for connections to close by themselves.
+const STOP_GRACE: Duration = Duration::from_millis(200);
 /// A client must send its request head within this long.
 const HEAD_TIMEOUT: Duration = Duration::from_secs(5);
 
@@ -59,6 +62,9 @@ struct Shared {
     latest: Mutex<Option<Arc<str>>>,
     clients: Mutex<Vec<Arc<Slot>>>,
     threads: Mutex<Vec<JoinHandle<()>>>,
+    /// A handle on every open connection, to cut them at shutdown.
+    conns: Mutex<BTreeMap<u64, TcpStream>>,
+    next_conn: AtomicU64,
     stop: AtomicBool,
     published: AtomicU64,
     dropped: AtomicU64,
@@ -97,6 +103,8 @@ impl WebViewer {
             latest: Mutex::new(None),
             clients: Mutex::new(Vec::new()),
             threads: Mutex::new(Vec::new()),
+            conns: Mutex::new(BTreeMap::new()),
+            next_conn: AtomicU64::new(0),
             stop: AtomicBool::new(false),
             published: AtomicU64::new(0),
             dropped: AtomicU64::new(0),
@@ -164,7 +172,16 @@ impl WebViewer {
         if let Some(t) = self.accept.take() {
             let _ = t.join();
         }
+        // Streams close themselves within a poll; a connection stuck in a
+        // read or write is cut after a grace period.
         let threads = std::mem::take(&mut *lock(&self.shared.threads));
+        let start = std::time::Instant::now();
+        while start.elapsed() < STOP_GRACE && !threads.iter().all(JoinHandle::is_finished) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        for conn in lock(&self.shared.conns).values() {
+            let _ = conn.shutdown(Shutdown::Both);
+        }
         for t in threads {
             let _ = t.join();
         }
@@ -181,14 +198,24 @@ fn accept_loop(listener: TcpListener, shared: Arc<Shared>) {
     while !shared.stop.load(Ordering::Relaxed) {
         match listener.accept() {
             Ok((stream, _)) => {
+                let id = shared.next_conn.fetch_add(1, Ordering::Relaxed);
+                if let Ok(handle) = stream.try_clone() {
+                    lock(&shared.conns).insert(id, handle);
+                }
                 let s = shared.clone();
                 let spawned = std::thread::Builder::new()
                     .name("viewer-client".into())
-                    .spawn(move || serve(stream, &s));
+                    .spawn(move || {
+                        serve(stream, &s);
+                        lock(&s.conns).remove(&id);
+                    });
                 let mut threads = lock(&shared.threads);
                 threads.retain(|t| !t.is_finished());
-                if let Ok(t) = spawned {
-                    threads.push(t);
+                match spawned {
+                    Ok(t) => threads.push(t),
+                    Err(_) => {
+                        lock(&shared.conns).remove(&id);
+                    }
                 }
             }
             Err(e) if e.kind() == io::ErrorKind::WouldBlock => std::thread::sleep(POLL),

@@ -294,6 +294,22 @@
     showPanel();
   }
 
+  // At most one drawing per display frame however fast updates come; the
+  // timer covers pages whose animation frames are throttled (hidden tabs,
+  // headless runs).
+  let redrawPending = false;
+  function scheduleRedraw() {
+    if (redrawPending) return;
+    redrawPending = true;
+    const run = () => {
+      if (!redrawPending) return;
+      redrawPending = false;
+      redraw();
+    };
+    window.requestAnimationFrame(run);
+    setTimeout(run, 50);
+  }
+
   // Each edge with the (scene-wide) indices of the faces it bounds, for the
   // hidden-line test.
   function edgesWithFaces(faces, faceBase) {
@@ -352,7 +368,7 @@
       try { msg = JSON.parse(ev.data); } catch (e) { return; }
       if (msg.type === "scene") onScene(msg);
       else if (msg.type === "update") onUpdate(msg);
-      redraw();
+      scheduleRedraw();
     };
   }
 
