@@ -205,10 +205,12 @@ fn a_geomview_that_stops_reading_neither_blocks_publish_nor_shutdown() {
     let mut stuck = Command::new("sleep");
     stuck.arg("30");
     let gv = Geomview::spawn(stuck, &one_box()).unwrap();
-    let mut u = ViewUpdate::default();
-    u.poses = (0..2000)
-        .map(|i| (format!("object-{i}"), Isometry3::identity()))
-        .collect();
+    let mut u = ViewUpdate {
+        poses: (0..2000)
+            .map(|i| (format!("object-{i}"), Isometry3::identity()))
+            .collect(),
+        ..ViewUpdate::default()
+    };
     let start = std::time::Instant::now();
     for k in 0..200 {
         u.time_s = f64::from(k);
