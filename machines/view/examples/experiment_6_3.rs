@@ -1,7 +1,7 @@
 //! The noise-and-bandwidth experiment of thesis section 6.3 with the model
 //! operator: prints completion times by condition and writes the report.
 //!
-//! `cargo run -p view --example experiment_6_3 -- [DIR] [SUBJECTS] [SEED]`
+//! `cargo run -p view --example experiment_6_3 -- [DIR] [SUBJECTS] [SEED] [CONFIDENCE]`
 
 use view::experiment::{ExperimentConfig, run};
 
@@ -16,6 +16,10 @@ fn main() {
     }
     if let Some(s) = args.next().and_then(|s| s.parse().ok()) {
         config.seed = s;
+    }
+    // How sure the operator must be of alignment, in standard errors.
+    if let Some(z) = args.next().and_then(|s| s.parse().ok()) {
+        config.operator.confidence = z;
     }
     let result = run(&config);
     println!("sigma[mm]  B[Hz]   mean[s]    sd[s]  done  gain  realign  ballistic/align/insert[s]");
@@ -48,6 +52,7 @@ fn main() {
         );
     }
     println!("{:#?}", result.penalty);
+    println!("{:#?}", result.anova);
     match result.write_report(&dir) {
         Ok(files) => {
             for f in files {

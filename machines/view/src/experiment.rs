@@ -16,16 +16,42 @@
 //! the condition and estimates its noise from what it sees. Every subject
 //! runs every condition from its own, slightly different, start.
 //!
-//! **Result** (`cargo test -p view --release -- --ignored full_experiment
-//! --nocapture`, 8 subjects, seed 1; see the crate's report for the numbers):
-//! the high-noise, high-bandwidth penalty of the thesis appears — at 5 mm the
-//! 25 Hz display is markedly slower than the 2.5 Hz one, while at 0.5 mm the
-//! two are about equal — because the seen peg jitters more than the alignment
-//! tolerance and the minimum-variance gain falls, so alignment takes longer
-//! and misjudged insertions stick on the plate. The 0.25 Hz display is slow
-//! at every noise level: its lag forces low gains and long settling, the
-//! other feature of the thesis's Figure 6.7. [`Penalty`] states the numbers
-//! each run finds.
+//! **Result.** `cargo run -p view --example experiment_6_3 -- DIR 8 1`
+//! (8 subjects, seed 1, the defaults), mean +- sd of the completion time in
+//! seconds, all 8 trials completed unless marked:
+//!
+//! ```text
+//!   sigma     B = 0.25 Hz        2.5 Hz          25 Hz
+//!   0.5 mm    7.9 +- 0.6       6.4 +- 0.6      5.8 +- 0.4
+//!   2 mm     18.6 +- 16.8 (7/8) 9.4 +- 0.7     9.0 +- 1.3
+//!   5 mm     34.4 +- 20.9 (6/8) 10.7 +- 1.2    26.8 +- 11.6
+//! ```
+//!
+//! The high-noise, high-bandwidth penalty of the thesis appears: at 5 mm the
+//! raw (25 Hz) display takes 2.5 times as long as the 2.5 Hz one (Welch
+//! t = 3.9), and 4.7 times as long as the raw display at 0.5 mm, while at
+//! low and mid noise widening the bandwidth changes little (5.8 against 6.4 s,
+//! 9.0 against 9.4 s). Seeds 2 and 3 give ratios of 2.9 and 2.9. Two-way
+//! ANOVA: F(noise) = 19.4 and F(bandwidth) = 8.3 on (2, 63) degrees of
+//! freedom, F(interaction) = 3.2 on (4, 63), all beyond the 5 % points (3.14,
+//! 2.52) — the thesis found all three significant too. The mechanism in the
+//! model: the minimum-variance gain falls to its floor at high noise, and the
+//! operator, who will not start inserting until the seen alignment is within
+//! tolerance by two standard errors of the seen mean, must watch the jittering
+//! raw display for much longer. With the filter at 2.5 Hz the jitter is
+//! smaller and the lag still short. At 0.25 Hz the display's one-second lag
+//! makes the peg drift from where the operator last judged it, insertions
+//! stick and are re-aligned (up to 11 times a trial at 5 mm): slow and
+//! erratic at mid and high noise; at low noise only 24 % slower than 2.5 Hz,
+//! where the thesis's subjects took twice as long (22 s against 10 s, which
+//! the thesis itself puts down to mechanisms beyond this model).
+//!
+//! The size of the penalty rests on how sure the operator must be before
+//! inserting ([`OperatorConfig::confidence`]): at 1.5 standard errors the
+//! 5 mm, 25 Hz condition takes only 1.1 times the 2.5 Hz one (11.4 against
+//! 10.4 s, no penalty by [`Penalty::appears`]); at 2.5, 5.2 times. Absolute
+//! times are shorter than the thesis's (about 10 s at 2.5 Hz) because the
+//! ballistic phase is a fixed-speed 0.1 m/s approach of about 3.7 s.
 
 use crate::arm_plant::CriticallyDamped;
 use crate::display_filter::PoseFilter;
@@ -156,6 +182,23 @@ pub struct Penalty {
     pub appears: bool,
 }
 
+/// One effect's F statistic in the two-way analysis of variance.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FTest {
+    pub f: f64,
+    pub df_effect: usize,
+    pub df_error: usize,
+}
+
+/// Two-way analysis of variance of the completion times (noise x
+/// bandwidth, subjects as replicates), as the thesis analysed its runs.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Anova {
+    pub noise: FTest,
+    pub bandwidth: FTest,
+    pub interaction: FTest,
+}
+
 /// Everything the experiment measured.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct ExperimentResult {
@@ -163,6 +206,8 @@ pub struct ExperimentResult {
     pub conditions: Vec<Condition>,
     /// `None` when the conditions do not span two noises and two bandwidths.
     pub penalty: Option<Penalty>,
+    /// `None` with fewer than two levels of a factor or two subjects.
+    pub anova: Option<Anova>,
 }
 
 /// What varies between subjects.
@@ -419,6 +464,78 @@ fn penalty(
     })
 }
 
+fn anova(config: &ExperimentConfig, trials: &[Trial]) -> Option<Anova> {
+    let (a, b, n) = (
+        config.noises_m.len(),
+        config.bandwidths_hz.len(),
+        config.subjects,
+    );
+    if a < 2 || b < 2 || n < 2 {
+        return None;
+    }
+    // cells[i][j]: the times of noise i, bandwidth j.
+    let cells: Vec<Vec<Vec<f64>>> = config
+        .noises_m
+        .iter()
+        .map(|&noise| {
+            config
+                .bandwidths_hz
+                .iter()
+                .map(|&bw| {
+                    trials
+                        .iter()
+                        .filter(|t| t.noise_m == noise && t.bandwidth_hz == bw)
+                        .map(|t| t.time_s)
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    if cells.iter().flatten().any(|c: &Vec<f64>| c.len() != n) {
+        return None;
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let cell: Vec<Vec<f64>> = cells
+        .iter()
+        .map(|r| r.iter().map(|c| mean(c)).collect())
+        .collect();
+    let row: Vec<f64> = cell.iter().map(|r| mean(r)).collect();
+    let col: Vec<f64> = (0..b)
+        .map(|j| mean(&cell.iter().map(|r| r[j]).collect::<Vec<_>>()))
+        .collect();
+    let grand = mean(&row);
+    let nf = n as f64;
+    let ss_a = b as f64 * nf * row.iter().map(|m| (m - grand).powi(2)).sum::<f64>();
+    let ss_b = a as f64 * nf * col.iter().map(|m| (m - grand).powi(2)).sum::<f64>();
+    let mut ss_ab = 0.0;
+    let mut ss_e = 0.0;
+    for i in 0..a {
+        for j in 0..b {
+            ss_ab += nf * (cell[i][j] - row[i] - col[j] + grand).powi(2);
+            ss_e += cells[i][j]
+                .iter()
+                .map(|x| (x - cell[i][j]).powi(2))
+                .sum::<f64>();
+        }
+    }
+    let df_e = a * b * (n - 1);
+    let ms_e = ss_e / df_e as f64;
+    let test = |ss: f64, df: usize| FTest {
+        f: if ms_e > 0.0 {
+            ss / df as f64 / ms_e
+        } else {
+            f64::NAN
+        },
+        df_effect: df,
+        df_error: df_e,
+    };
+    Some(Anova {
+        noise: test(ss_a, a - 1),
+        bandwidth: test(ss_b, b - 1),
+        interaction: test(ss_ab, (a - 1) * (b - 1)),
+    })
+}
+
 /// Run every subject through every condition.
 pub fn run(config: &ExperimentConfig) -> ExperimentResult {
     let mut trials = Vec::new();
@@ -439,10 +556,12 @@ pub fn run(config: &ExperimentConfig) -> ExperimentResult {
         }
     }
     let penalty = penalty(config, &trials, &conditions);
+    let anova = anova(config, &trials);
     ExperimentResult {
         trials,
         conditions,
         penalty,
+        anova,
     }
 }
 
@@ -532,6 +651,50 @@ mod tests {
             assert!(t.gain < quiet.gain, "{} !< {}", t.gain, quiet.gain);
         }
         assert!(result.penalty.is_some());
+        let anova = result.anova.as_ref().unwrap();
+        assert_eq!(
+            (anova.interaction.df_effect, anova.interaction.df_error),
+            (1, 4)
+        );
+        assert!(anova.noise.f.is_finite() && anova.noise.f >= 0.0);
+    }
+
+    #[test]
+    fn the_anova_finds_a_planted_interaction_and_nothing_in_a_constant() {
+        let config = ExperimentConfig {
+            noises_m: vec![1.0, 2.0],
+            bandwidths_hz: vec![1.0, 2.0],
+            subjects: 3,
+            ..ExperimentConfig::default()
+        };
+        let mut trials = Vec::new();
+        for s in 0..3 {
+            for (noise, bw) in [(1.0, 1.0), (1.0, 2.0), (2.0, 1.0), (2.0, 2.0)] {
+                // Only the high-high cell is slow, plus a little scatter.
+                let slow = if noise == 2.0 && bw == 2.0 { 10.0 } else { 0.0 };
+                trials.push(Trial {
+                    subject: s,
+                    noise_m: noise,
+                    bandwidth_hz: bw,
+                    completed: true,
+                    time_s: 5.0 + slow + 0.1 * s as f64,
+                    gain: 1.0,
+                    noise_estimate_m: 0.0,
+                    realignments: 0,
+                    phase_s: [0.0; 3],
+                });
+            }
+        }
+        let a = anova(&config, &trials).unwrap();
+        assert!(a.interaction.f > 100.0 && a.noise.f > 100.0 && a.bandwidth.f > 100.0);
+        assert_eq!(a.noise.df_error, 8);
+        // The three F values of a 2x2 design with one slow cell are equal.
+        assert!((a.interaction.f - a.noise.f).abs() < 1e-6 * a.noise.f);
+        for t in &mut trials {
+            t.time_s = 5.0 + 0.1 * t.subject as f64;
+        }
+        let a = anova(&config, &trials).unwrap();
+        assert!(a.interaction.f.abs() < 1e-9 && a.noise.f.abs() < 1e-9);
     }
 
     #[test]
@@ -575,6 +738,25 @@ mod tests {
         assert!(text.contains("\"conditions\""));
     }
 
+    #[test]
+    fn extreme_noise_gives_finite_results_without_panics() {
+        let config = ExperimentConfig {
+            noises_m: vec![0.1, 1.0, 1e3],
+            bandwidths_hz: vec![0.25, 25.0],
+            subjects: 1,
+            max_time_s: 3.0,
+            ..ExperimentConfig::quick()
+        };
+        let result = run(&config);
+        assert_eq!(result.trials.len(), 6);
+        for t in &result.trials {
+            assert!(t.time_s.is_finite() && t.gain.is_finite() && t.noise_estimate_m.is_finite());
+        }
+        for c in &result.conditions {
+            assert!(c.mean_s.is_finite() && c.sd_s.is_finite());
+        }
+    }
+
     /// The full experiment of section 6.3 (8 subjects, 9 conditions).
     #[test]
     #[ignore]
@@ -593,6 +775,7 @@ mod tests {
             );
         }
         println!("{:#?}", result.penalty);
+        println!("{:#?}", result.anova);
         let dir = std::env::var("VIEW_EXPERIMENT_DIR")
             .map(PathBuf::from)
             .unwrap_or_else(|_| std::env::temp_dir().join("view-experiment-6-3"));

@@ -127,6 +127,11 @@ pub struct OperatorConfig {
     pub depth_tol_m: f64,
     /// Time the peg may be seen stuck on the plate before re-aligning, s.
     pub stuck_s: f64,
+    /// Where the peg's frame must be, relative to the displayed hole's, with
+    /// its tip at the mouth ready to go in: the operator's frames are the
+    /// hole's with this applied (identity: the frames of
+    /// [`crate::peg_in_hole`], tip at the origin, `z` out of the hole).
+    pub mating: Isometry3<f64>,
 }
 
 impl Default for OperatorConfig {
@@ -160,6 +165,7 @@ impl Default for OperatorConfig {
             push_m: 0.005,
             depth_tol_m: 4e-3,
             stuck_s: 0.6,
+            mating: Isometry3::identity(),
         }
     }
 }
@@ -464,7 +470,7 @@ impl ModelOperator {
         if finite(seen_peg) && finite(seen_hole) {
             self.last_seen = Some((*seen_peg, *seen_hole));
         }
-        let Some((peg, hole)) = self.last_seen else {
+        let Some((peg, seen_hole)) = self.last_seen else {
             // Nothing sensible seen yet: hold the hand where it is.
             return OperatorCommand {
                 hand: self.start_hand,
@@ -472,6 +478,7 @@ impl ModelOperator {
                 deadman: true,
             };
         };
+        let hole = seen_hole * self.config.mating;
         let (grasp, r0) = *self
             .grasp
             .get_or_insert_with(|| (self.start_hand.inverse() * peg, peg.rotation));
@@ -692,7 +699,9 @@ mod tests {
 
     /// A perfect display and a slave that is the hand: the operator goes
     /// through every phase in order and seats the peg.
-    fn perfect_run(seed: u64) -> (Vec<Phase>, bool, f64) {
+    /// `mating`: the displayed hole is the task's hole with this undone, and
+    /// the operator is told so.
+    fn perfect_run(seed: u64, mating: Isometry3<f64>) -> (Vec<Phase>, bool, f64) {
         let hole = Isometry3::from_parts(
             Translation3::new(0.4, 0.1, 0.0),
             UnitQuaternion::from_euler_angles(0.0, 0.0, 0.5),
@@ -703,12 +712,16 @@ mod tests {
             UnitQuaternion::from_euler_angles(0.1, -0.1, 0.2),
         );
         let mut task = PegInHole::new(hole, HoleGeometry::default());
-        let mut op =
-            ModelOperator::new(OperatorConfig::default(), seed, start_peg * grasp.inverse());
+        let config = OperatorConfig {
+            mating,
+            ..OperatorConfig::default()
+        };
+        let mut op = ModelOperator::new(config, seed, start_peg * grasp.inverse());
+        let shown_hole = hole * mating.inverse();
         let mut peg = start_peg;
         let mut phases = vec![Phase::Ballistic];
         for _ in 0..3000 {
-            let cmd = op.step(&peg, &hole);
+            let cmd = op.step(&peg, &shown_hole);
             assert!(finite(&cmd.hand));
             if phases.last() != Some(&cmd.phase) {
                 phases.push(cmd.phase);
@@ -725,7 +738,7 @@ mod tests {
 
     #[test]
     fn with_a_perfect_display_the_peg_is_inserted_phase_by_phase() {
-        let (phases, seated, time) = perfect_run(3);
+        let (phases, seated, time) = perfect_run(3, Isometry3::identity());
         assert_eq!(
             phases,
             [Phase::Ballistic, Phase::Align, Phase::Insert, Phase::Done]
@@ -733,6 +746,18 @@ mod tests {
         assert!(seated);
         // 300 mm or so at 0.1 m/s, then alignment and insertion.
         assert!(time > 2.0 && time < 15.0, "{time}");
+        // A hole displayed in other axes (z into the plate, origin 5 mm
+        // below the mouth) with the mating transform saying so.
+        let mating = Isometry3::from_parts(
+            Translation3::new(0.0, 0.0, -0.005),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+        );
+        let (phases, seated, _) = perfect_run(3, mating);
+        assert_eq!(
+            phases,
+            [Phase::Ballistic, Phase::Align, Phase::Insert, Phase::Done]
+        );
+        assert!(seated);
     }
 
     #[test]
