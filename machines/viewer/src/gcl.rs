@@ -270,3 +270,52 @@ mod tests {
         insta::assert_snapshot!(update_commands(&update));
     }
 }
+
+#[cfg(test)]
+mod props {
+    use super::*;
+    use crate::scene::Camera;
+    use nalgebra::{Translation3, UnitQuaternion};
+    use proptest::prelude::*;
+
+    fn parse_transform(text: &str) -> Matrix4<f64> {
+        let inner = text.trim().trim_start_matches('{').trim_end_matches('}');
+        let vals: Vec<f64> = inner
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        Matrix4::from_row_slice(&vals)
+    }
+
+    proptest! {
+        #[test]
+        fn any_name_gives_a_plain_unreserved_id(name in ".{0,40}") {
+            let id = geom_id(&name);
+            prop_assert!(!id.is_empty());
+            prop_assert!(id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-'));
+            let lower = id.to_ascii_lowercase();
+            prop_assert!(!RESERVED.contains(&lower.as_str()));
+        }
+
+        #[test]
+        fn poses_round_trip_through_the_text(
+            t in proptest::array::uniform3(-10.0f64..10.0),
+            r in proptest::array::uniform3(-3.1f64..3.1),
+        ) {
+            let pose = Isometry3::from_parts(
+                Translation3::new(t[0], t[1], t[2]),
+                UnitQuaternion::from_euler_angles(r[0], r[1], r[2]),
+            );
+            let update = ViewUpdate {
+                camera: Camera::new(0, pose),
+                poses: vec![("peg".into(), pose)],
+                ..ViewUpdate::default()
+            };
+            let text = update_commands(&update);
+            let first = text.lines().next().unwrap();
+            let body = first.strip_prefix("(xform-set peg ").unwrap().strip_suffix(')').unwrap();
+            let back = parse_transform(body).transpose();
+            prop_assert!((back - pose.to_homogeneous()).abs().max() < 1e-8);
+        }
+    }
+}
