@@ -26,8 +26,12 @@
 //! (the jitter's variance is the noise's, times `B / f_c`, for the display
 //! bandwidth `B` the operator has learnt), and picks the `k` that minimises
 //! the output variance of the analytic loop ([`crate::operator_models::Loop`])
-//! between [`OperatorConfig::gain_min`] and the smaller of marginal stability
-//! and [`OperatorConfig::gain_max`]. Noisier displays give lower gains.
+//! between [`OperatorConfig::gain_min`] and an upper bound: the least of
+//! [`OperatorConfig::gain_max`] and the gain at which the loop would
+//! oscillate once the display's sampling delay is counted
+//! ([`delay_limited_gain`]), divided by [`OperatorConfig::gain_margin`]. The
+//! thesis's continuous loop has no delay and would allow gains the sampled
+//! display cannot carry. Noisier displays give lower gains.
 //!
 //! **The task** (section 6.3), in phases:
 //!
@@ -36,9 +40,12 @@
 //!   seen hole, oriented like the hole; when the reference is there and the
 //!   peg is seen near it, alignment starts;
 //! - [`Phase::Align`]: the reference holds the hover point; the operator
-//!   judges the peg against the hole from what is seen, averaged over a short
-//!   perceptual window, and starts inserting once the averaged lateral offset
-//!   and misorientation are within tolerance;
+//!   judges the peg against the hole from the display frames seen while
+//!   aligning (the last [`OperatorConfig::evidence_s`] of them), and starts
+//!   inserting once the mean lateral offset and misorientation are within
+//!   tolerance by [`OperatorConfig::confidence`] standard errors of the mean:
+//!   a jittering display takes longer to be sure of (a filtered one looks
+//!   surer than it is, its frames being correlated);
 //! - [`Phase::Insert`]: the reference descends along the hole's axis to the
 //!   bottom and a little beyond (a push); if the peg is seen stuck on the
 //!   plate for a while, the operator lifts back to the hover point and aligns

@@ -203,6 +203,38 @@ mod tests {
         assert!(!task.inside());
     }
 
+    proptest::proptest! {
+        /// Whatever the slave tries, the peg never passes through the plate
+        /// and, once in, stays within the walls and above the bottom.
+        #[test]
+        fn the_plate_and_walls_always_hold(
+            path in proptest::collection::vec(
+                (-0.01..0.01f64, -0.01..0.01f64, -0.05..0.02f64, -0.2..0.2f64),
+                1..40,
+            )
+        ) {
+            let g = HoleGeometry::default();
+            let mut task = PegInHole::new(hole(), g);
+            for (x, y, z, tilt) in path {
+                let was_inside = task.inside();
+                let p = task.constrain(&peg_at(x, y, z, tilt));
+                let rel = Relative::of(&task.hole, &p);
+                if task.inside() {
+                    proptest::prop_assert!(rel.lateral.norm() <= g.clearance_m + 1e-12);
+                    proptest::prop_assert!(rel.rotation.angle() <= g.angle_tol_rad + 1e-9);
+                    proptest::prop_assert!(rel.height >= -g.depth_m - 1e-12);
+                    // Entering needs the tip within the capture radius.
+                    if !was_inside {
+                        proptest::prop_assert!((x * x + y * y).sqrt() <= g.capture_m);
+                    }
+                } else {
+                    proptest::prop_assert!(rel.height >= -1e-12);
+                    proptest::prop_assert!(!task.seated(&p));
+                }
+            }
+        }
+    }
+
     #[test]
     fn non_finite_input_is_passed_through_without_changing_state() {
         let mut task = PegInHole::new(hole(), HoleGeometry::default());
