@@ -406,7 +406,7 @@ impl ModelOperator {
 
     /// The mean of the frames seen in this phase over the last `span`
     /// seconds and its standard error, once the phase has lasted `judge_s`
-    /// and at least three frames count.
+    /// (with fewer than three frames in the span, the last one, exact).
     fn judged(&self, span: f64) -> Option<(Coords, Coords)> {
         let recent: Vec<&Coords> = self
             .window
@@ -415,8 +415,12 @@ impl ModelOperator {
             .map(|(_, c)| c)
             .collect();
         let n = recent.len();
-        if n < 3 || self.time - self.phase_since < self.config.judge_s {
+        if self.time - self.phase_since < self.config.judge_s {
             return None;
+        }
+        if n < 3 {
+            // A display that has hardly changed: the last frame, no doubt.
+            return self.window.back().map(|(_, c)| (*c, Coords::zeros()));
         }
         let mean = recent.iter().copied().sum::<Coords>() / n as f64;
         let var = recent
@@ -765,6 +769,31 @@ mod tests {
             [Phase::Ballistic, Phase::Align, Phase::Insert, Phase::Done]
         );
         assert!(seated);
+    }
+
+    #[test]
+    fn without_motor_noise_a_still_display_is_judged_too() {
+        let hole = Isometry3::translation(0.3, 0.0, 0.0);
+        let config = OperatorConfig {
+            motor_noise: 0.0,
+            ..OperatorConfig::default()
+        };
+        let mut task = PegInHole::new(hole, HoleGeometry::default());
+        let start = Isometry3::translation(0.3, 0.05, 0.1);
+        let mut op = ModelOperator::new(config, 1, start);
+        let mut peg = start;
+        for _ in 0..3000 {
+            let cmd = op.step(&peg, &hole);
+            if cmd.phase == Phase::Done {
+                break;
+            }
+            // The display draws the peg on a 0.1 mm grid, so once the arm
+            // settles the frames repeat exactly.
+            let p = task.constrain(&cmd.hand).translation.vector;
+            let q = p.map(|x| (x * 1e4).round() / 1e4);
+            peg = Isometry3::translation(q.x, q.y, q.z);
+        }
+        assert_eq!(op.phase(), Phase::Done);
     }
 
     #[test]
