@@ -171,23 +171,42 @@ pub fn static_accuracy(
         .collect()
 }
 
-/// Figure 5.4: translation error along and across camera 0's optic axis, one
-/// camera (camera 0) against all three, as the object is rotated about x.
-pub fn optic_axis_comparison(angles_deg: &[f64], frames: usize) -> Figure {
+/// One still pose of the Figure 5.4 sweep.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct SweepPoint {
+    /// Set rotation of the object about the world x axis, degrees.
+    pub set_deg: f64,
+    /// Recovered rotation angle about x (signed, from the recovered
+    /// orientation's rotation vector projected on x), degrees.
+    pub recovered_deg: f64,
+    /// Translation error along camera 0's optic axis (signed), mm.
+    pub along_mm: f64,
+    /// Translation error across camera 0's optic axis (magnitude), mm.
+    pub across_mm: f64,
+}
+
+/// The Figure 5.4 sweep for one set of cameras `use_cameras` of the rig:
+/// the object at each set rotation about x, the tracker started 2 mm / 0.5°
+/// off and settled over `frames` frames.
+pub fn optic_axis_sweep(
+    use_cameras: &[usize],
+    angles_deg: &[f64],
+    frames: usize,
+) -> Vec<SweepPoint> {
     let rig = three_camera_rig();
     let axis = rig[0].camera.world_from_camera().rotation * Vector3::z();
     let model = test_object();
     let mesh = test_mesh(&model);
-    let base = Isometry3::identity();
-    let mut series = Vec::new();
-    for (label, cams) in [("1 camera", vec![0usize]), ("3 cameras", vec![0, 1, 2])] {
-        let sub: Vec<CameraView> = cams.iter().map(|&i| rig[i]).collect();
-        let mut renderer = Renderer::new(RenderConfig::default());
-        let mut along = Vec::new();
-        let mut across = Vec::new();
-        for &angle in angles_deg {
+    let sub: Vec<CameraView> = use_cameras
+        .iter()
+        .filter_map(|&i| rig.get(i).copied())
+        .collect();
+    let mut renderer = Renderer::new(RenderConfig::default());
+    angles_deg
+        .iter()
+        .map(|&angle| {
             let truth = Isometry3::from_parts(
-                base.translation,
+                Translation3::identity(),
                 UnitQuaternion::from_scaled_axis(Vector3::x() * angle.to_radians()),
             );
             let scene = [SceneObject::new(mesh.clone(), truth)];
@@ -201,18 +220,34 @@ pub fn optic_axis_comparison(angles_deg: &[f64], frames: usize) -> Figure {
                 let images = renderer.render_all(&sub, &scene, f as u64);
                 let _ = tracker.track(&views(&images));
             }
-            let err = tracker.objects()[0].pose().translation.vector - truth.translation.vector;
-            let a = err.dot(&axis);
-            along.push((angle, a * 1e3));
-            across.push((angle, (err - axis * a).norm() * 1e3));
-        }
+            let est = tracker.objects()[0].pose();
+            let err = est.translation.vector - truth.translation.vector;
+            let along = err.dot(&axis);
+            // The error rotation on top of the set one, read about x.
+            let extra = (est.rotation * truth.rotation.inverse()).scaled_axis().x;
+            SweepPoint {
+                set_deg: angle,
+                recovered_deg: angle + extra.to_degrees(),
+                along_mm: along * 1e3,
+                across_mm: (err - axis * along).norm() * 1e3,
+            }
+        })
+        .collect()
+}
+
+/// Figure 5.4: translation error along and across camera 0's optic axis, one
+/// camera (camera 0) against all three, as the object is rotated about x.
+pub fn optic_axis_comparison(angles_deg: &[f64], frames: usize) -> Figure {
+    let mut series = Vec::new();
+    for (label, cams) in [("1 camera", vec![0usize]), ("3 cameras", vec![0, 1, 2])] {
+        let sweep = optic_axis_sweep(&cams, angles_deg, frames);
         series.push(Series {
             name: format!("{label}: along optic axis"),
-            points: along,
+            points: sweep.iter().map(|p| (p.set_deg, p.along_mm)).collect(),
         });
         series.push(Series {
             name: format!("{label}: across optic axis"),
-            points: across,
+            points: sweep.iter().map(|p| (p.set_deg, p.across_mm)).collect(),
         });
     }
     Figure {
@@ -444,6 +479,86 @@ pub fn dynamic_run(setup: &DynamicSetup) -> Vec<DynamicFrame> {
                     .and_then(|r| r.objects.into_iter().next())
                     .map(|o| o.iterations)
                     .unwrap_or_default(),
+            }
+        })
+        .collect()
+}
+
+/// Per-frame result of [`recalibration_run`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct RecalibrationFrame {
+    /// Translation error, mm.
+    pub translation_mm: f64,
+    /// Rotation error, degrees.
+    pub rotation_deg: f64,
+    /// Mean reprojection error of the object's vertices in the nudged camera:
+    /// the tracker's estimate of it against the true one, pixels.
+    pub camera_px: f64,
+}
+
+/// A camera "nudged" after calibration: rotated by `nudge_rad` about its own
+/// y axis (about its optic centre) and its principal point moved by `u0_px`.
+pub fn nudged_camera(camera: &Camera, nudge_rad: f64, u0_px: f64) -> Camera {
+    let turn = UnitQuaternion::from_scaled_axis(Vector3::y() * nudge_rad);
+    let pose = camera.pose();
+    let nudged = Isometry3::from_parts(
+        Translation3::from(turn * pose.translation.vector),
+        turn * pose.rotation,
+    );
+    let mut c = Camera::from_pose(camera.intrinsics(), &nudged);
+    c.u0 += u0_px;
+    c
+}
+
+/// The three-camera rig tracking the box moving as a slow sinusoid (10 mm,
+/// 0.5 Hz, along world x, with a slow turn) for `frames` frames, camera
+/// `camera`'s calibration wrong by [`nudged_camera`]`(nudge_rad, u0_px)` (the
+/// images come from the true cameras, the tracker is given the wrong one),
+/// and the tracker configured by `config` (camera states on or off).
+pub fn recalibration_run(
+    camera: usize,
+    nudge_rad: f64,
+    u0_px: f64,
+    frames: usize,
+    config: TrackerConfig,
+) -> Vec<RecalibrationFrame> {
+    let rig = three_camera_rig();
+    let model = test_object();
+    let mesh = test_mesh(&model);
+    let mut believed = cameras_of(&rig);
+    let camera = camera.min(believed.len() - 1);
+    believed[camera] = nudged_camera(&believed[camera], nudge_rad, u0_px);
+    let base = Isometry3::new(Vector3::zeros(), Vector3::new(0.2, -0.3, 0.5));
+    let mut renderer = Renderer::new(RenderConfig::default());
+    let mut tracker = Tracker::new(believed, config.clone());
+    tracker.add_object("box", model.clone(), base);
+    let dt = config.frame_interval;
+    (0..frames)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let phase = std::f64::consts::TAU * 0.5 * t;
+            let truth = Isometry3::from_parts(
+                Translation3::new(0.01 * phase.sin(), 0.0, 0.0),
+                UnitQuaternion::from_scaled_axis(Vector3::z() * 0.1 * phase.sin()) * base.rotation,
+            );
+            let scene = [SceneObject::new(mesh.clone(), truth)];
+            let images = renderer.render_all(&rig, &scene, k as u64);
+            let _ = tracker.track(&views(&images));
+            let (te, re) = pose_error(&tracker.objects()[0].pose(), &truth);
+            let cam = tracker.cameras()[camera];
+            let vertices = &model.points;
+            let px = vertices
+                .iter()
+                .filter_map(|v| {
+                    let x = truth * v;
+                    Some((cam.project(&x)? - rig[camera].camera.project(&x)?).norm())
+                })
+                .sum::<f64>()
+                / vertices.len().max(1) as f64;
+            RecalibrationFrame {
+                translation_mm: te,
+                rotation_deg: re,
+                camera_px: px,
             }
         })
         .collect()

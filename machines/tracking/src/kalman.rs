@@ -250,6 +250,27 @@ impl PoseFilter {
         self.x.fixed_rows_mut::<3>(3).fill(0.0);
     }
 
+    /// Replace the whole state: nominal orientation, 12-state and covariance
+    /// (used by the joint filter of [`crate::camera_states`], which owns the
+    /// estimate while camera states are on). The rotation part is folded in.
+    pub fn set_state(&mut self, nominal: UnitQuaternion<f64>, x: Vector12, p: Matrix12) {
+        self.nominal = nominal;
+        self.x = x;
+        self.p = p;
+        self.symmetrise();
+        self.fold_rotation();
+    }
+
+    /// The nominal orientation the rotation part of the state is measured from.
+    pub fn nominal(&self) -> UnitQuaternion<f64> {
+        self.nominal
+    }
+
+    /// The process noise.
+    pub fn process(&self) -> ProcessNoise {
+        self.noise
+    }
+
     fn fold_rotation(&mut self) {
         let a: Vector3<f64> = self.x.fixed_rows::<3>(3).into_owned();
         self.nominal = UnitQuaternion::from_scaled_axis(a) * self.nominal;

@@ -18,6 +18,8 @@
 //! # Modules
 //!
 //! - [`kalman`]: the 12-state constant-velocity filter (section 5.3.3).
+//! - [`camera_states`]: the filter extended by the cameras' parameters
+//!   (section 5.3.4), switched on by [`tracker::TrackerConfig::camera_states`].
 //! - [`edge_search`]: the 1D search along a cardinal direction, sub-pixel.
 //! - [`robust`]: LMedS scale estimate, inlier split, trial counts (5.3.2).
 //! - [`collinearity`]: robust collinearity of the edge points of one line.
@@ -26,6 +28,7 @@
 //! - [`init`]: pose initialisation from picked points (section 5.4.2).
 //! - [`report`]: per-frame reports (timings, counts, residuals).
 //! - [`experiments`]: the synthetic experiments of section 5.3 as data.
+//! - [`figures`]: those experiments drawn as Figures 5.4 and 5.6 (PNG).
 //!
 //! Cameras, models, visibility and the renderer come from [`vision`].
 //!
@@ -47,9 +50,11 @@
 //! # }
 //! ```
 
+pub mod camera_states;
 pub mod collinearity;
 pub mod edge_search;
 pub mod experiments;
+pub mod figures;
 pub mod init;
 pub mod kalman;
 pub mod pose_solve;

@@ -27,6 +27,7 @@
 //! When too few measurements survive, the object keeps its predicted pose and
 //! is reported as not tracked for that frame.
 
+use crate::camera_states::{CameraStateConfig, EdgeRow, JointFilter, JointUpdate, camera_row};
 use crate::collinearity::{CollinearityConfig, robust_line};
 use crate::edge_search::{EdgeProbe, GrayView, SearchConfig, search};
 use crate::kalman::{PoseFilter, PoseNoise, ProcessNoise};
@@ -109,6 +110,10 @@ pub struct TrackerConfig {
     pub min_rows: usize,
     /// Seed of the random sampling.
     pub seed: u64,
+    /// Estimate the cameras' parameters in the filter as well (section
+    /// 5.3.4, [`crate::camera_states`]); `None`: cameras held at their
+    /// calibration.
+    pub camera_states: Option<CameraStateConfig>,
 }
 
 impl Default for TrackerConfig {
@@ -141,6 +146,7 @@ impl Default for TrackerConfig {
             display_smoothing: 0.3,
             min_rows: 8,
             seed: 0x5eed,
+            camera_states: None,
         }
     }
 }
@@ -211,6 +217,7 @@ struct Measurement {
     edge: usize,
     location: Point2<f64>,
     contrast: f64,
+    normal: Vector2<f64>,
     row: Row,
 }
 
@@ -222,6 +229,10 @@ struct Outcome {
     measurements: Vec<Measurement>,
     /// Per measurement: used in the final fit.
     inliers: Vec<bool>,
+    /// Per measurement: kept by robust collinearity (the camera-state
+    /// update takes these: the pose stage assumes calibrated cameras and
+    /// would reject a miscalibrated camera's edges wholesale).
+    line_inliers: Vec<bool>,
 }
 
 /// How far to search from each control point.
@@ -241,6 +252,11 @@ pub struct Tracker {
     config: TrackerConfig,
     rng: SmallRng,
     frame: usize,
+    /// Camera covariances kept while the joint filter is rebuilt.
+    camera_cov: Vec<SMatrix<f64, 10, 10>>,
+    /// Objects and cameras in one filter while camera states are on; rebuilt
+    /// from the objects' filters when objects are added or reset.
+    joint: Option<JointFilter>,
 }
 
 /// Where a control point projects, and how it moves with the pose.
@@ -289,6 +305,8 @@ impl Tracker {
             config,
             rng,
             frame: 0,
+            camera_cov: Vec::new(),
+            joint: None,
         }
     }
 
@@ -316,6 +334,7 @@ impl Tracker {
             self.config.process_noise,
         );
         let polarity = vec![vec![0i8; points.len()]; self.cameras.len()];
+        self.forget_joint();
         self.objects.push(TrackedObject {
             name: name.into(),
             model,
@@ -338,7 +357,86 @@ impl Tracker {
             for p in &mut o.polarity {
                 p.fill(0);
             }
+            self.forget_joint();
         }
+    }
+
+    /// The cameras' estimated parameter covariances (camera states on and at
+    /// least one frame tracked), in camera order.
+    pub fn camera_covariances(&self) -> Option<Vec<SMatrix<f64, 10, 10>>> {
+        let j = self.joint.as_ref()?;
+        Some((0..j.cameras()).map(|c| j.camera_covariance(c)).collect())
+    }
+
+    /// Drop the joint filter (it is rebuilt from the objects' filters next
+    /// frame); the cameras keep their estimates and covariances.
+    fn forget_joint(&mut self) {
+        if let Some(j) = self.joint.take() {
+            self.camera_cov = (0..j.cameras()).map(|c| j.camera_covariance(c)).collect();
+        }
+    }
+
+    /// Predict every object (and, with camera states, the cameras).
+    fn predict(&mut self) {
+        let dt = self.config.frame_interval;
+        let Some(config) = self.config.camera_states.clone() else {
+            for o in &mut self.objects {
+                o.filter.predict(dt);
+            }
+            return;
+        };
+        let joint = self.joint.get_or_insert_with(|| {
+            let filters: Vec<&PoseFilter> = self.objects.iter().map(|o| &o.filter).collect();
+            let mut j = JointFilter::new(&filters, &self.cameras, &config);
+            for (c, cov) in self.camera_cov.iter().enumerate().take(self.cameras.len()) {
+                j.set_camera(c, &self.cameras[c], cov);
+            }
+            j
+        });
+        joint.predict(dt);
+        for (k, o) in self.objects.iter_mut().enumerate() {
+            let (n, x, p) = joint.object_parts(k);
+            o.filter.set_state(n, x, p);
+        }
+    }
+
+    /// The joint update of object `oi` with the edges of its first
+    /// iteration kept by robust collinearity (measured at `lin_pose`); writes the new estimates back to
+    /// the objects' filters and the cameras. `None` when camera states are off.
+    fn update_camera_states(
+        &mut self,
+        oi: usize,
+        lin_pose: &Isometry3<f64>,
+        measurements: &[Measurement],
+        inliers: &[bool],
+    ) -> Option<JointUpdate> {
+        let joint = self.joint.as_mut()?;
+        let points = &self.objects.get(oi)?.points;
+        let rows: Vec<EdgeRow> = measurements
+            .iter()
+            .zip(inliers)
+            .filter(|(_, inl)| **inl)
+            .filter_map(|(m, _)| {
+                let cam = self.cameras.get(m.camera)?;
+                let cp = points.get(m.point)?;
+                Some(EdgeRow {
+                    camera: m.camera,
+                    pose_row: m.row.a,
+                    camera_row: camera_row(cam, lin_pose, &cp.position, &m.normal)?,
+                    m: m.row.m,
+                })
+            })
+            .collect();
+        let variance = self.config.measurement_sigma.powi(2);
+        let update = joint.update_edges(oi, lin_pose, &self.cameras, &rows, variance);
+        for (k, o) in self.objects.iter_mut().enumerate() {
+            let (n, x, p) = joint.object_parts(k);
+            o.filter.set_state(n, x, p);
+        }
+        for (c, cam) in self.cameras.iter_mut().enumerate() {
+            *cam = joint.camera(c);
+        }
+        Some(update)
     }
 
     /// The tracked objects.
@@ -373,9 +471,7 @@ impl Tracker {
         let mut times = StageTimes::default();
 
         let t = Instant::now();
-        for o in &mut self.objects {
-            o.filter.predict(self.config.frame_interval);
-        }
+        self.predict();
         times.predict_us = micros(t);
 
         // Visibility at the predicted poses; every object occludes the others.
@@ -433,6 +529,22 @@ impl Tracker {
                 match outcome.pose {
                     Some(p) => {
                         pose = p;
+                        // With camera states, the first iteration's edges
+                        // (found at the prediction) are the Kalman update of
+                        // objects and cameras together; the later iterations
+                        // refine the pose from there with the new cameras.
+                        if it == 0
+                            && self
+                                .update_camera_states(
+                                    oi,
+                                    &predicted[oi],
+                                    &outcome.measurements,
+                                    &outcome.line_inliers,
+                                )
+                                .is_some()
+                        {
+                            pose = self.objects[oi].filter.pose();
+                        }
                         tracked = true;
                         last = outcome.measurements;
                         last_inliers = outcome.inliers;
@@ -444,6 +556,7 @@ impl Tracker {
                 }
             }
             let t = Instant::now();
+            let joint_on = self.joint.is_some();
             let config = &self.config;
             let o = &mut self.objects[oi];
             let mut cameras = vec![CameraCounts::default(); self.cameras.len()];
@@ -460,7 +573,9 @@ impl Tracker {
                 }
             }
             if tracked {
-                o.filter.update_pose(&pose, &config.pose_noise);
+                if !joint_on {
+                    o.filter.update_pose(&pose, &config.pose_noise);
+                }
                 o.pose = pose;
                 let w = 1.0 - config.display_smoothing.clamp(0.0, 0.999);
                 let rot = o.display.rotation.slerp(&pose.rotation, w);
@@ -577,7 +692,13 @@ impl Tracker {
                 let a: [f64; 6] = a_vec.into();
                 let radius = match window {
                     Window::Gated => {
-                        let s = o.filter.innovation_variance(&a, r);
+                        // With camera states the window also covers the
+                        // cameras' uncertainty.
+                        let s = match &self.joint {
+                            Some(j) => camera_row(cam, pose, &cp.position, &pp.normal)
+                                .map_or(f64::INFINITY, |h| j.innovation_variance(oi, c, &a, &h, r)),
+                            None => o.filter.innovation_variance(&a, r),
+                        };
                         (config.gamma * s.sqrt()).clamp(config.min_radius, config.max_radius)
                     }
                     Window::Fixed(radius) => radius,
@@ -599,6 +720,7 @@ impl Tracker {
                         edge: cp.edge,
                         location: hit.location,
                         contrast: hit.contrast,
+                        normal: pp.normal,
                         row: Row { a, m: hit.distance },
                     });
                 }
@@ -668,6 +790,7 @@ impl Tracker {
                 report,
                 measurements: meas,
                 inliers,
+                line_inliers: keep,
             };
         };
         report.rms_after_px = rms(used.iter().map(|r| r.residual(&ds)));
@@ -679,6 +802,7 @@ impl Tracker {
             report,
             measurements: meas,
             inliers,
+            line_inliers: keep,
         }
     }
 }
