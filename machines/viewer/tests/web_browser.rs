@@ -67,6 +67,13 @@ impl Shot {
         self.image.get_pixel(u as u32, v as u32).0
     }
 
+    /// Whether the canvas part of the screenshot has anything but background
+    /// (the DOM is dumped and the screenshot taken at different moments).
+    fn drew_something(&self) -> bool {
+        let (w, h) = self.canvas();
+        (0..h as u32).any(|y| (0..w as u32).any(|x| !is_background(self.image.get_pixel(x, y).0)))
+    }
+
     /// Pixels of the object's hue (orange, in any shade) in the canvas.
     fn object_pixels(&self) -> usize {
         let (w, h) = self.canvas();
@@ -170,6 +177,7 @@ fn shot_showing(
         if updates >= 1
             && shot.attr("camera").as_deref() == Some(camera)
             && shot.attr("mode").as_deref() == Some(mode)
+            && shot.drew_something()
         {
             return shot;
         }
@@ -303,6 +311,18 @@ fn page_receives_poses_switches_views_and_toggles_wireframe() {
     };
     assert!(peg_near(&wire, edge(-0.08)), "visible peg edge missing");
     assert!(!peg_near(&wire, edge(0.0)), "hidden peg edge drawn");
+
+    // The toggle (the `w` key, pressed through the page's own handler) from
+    // wireframe back to solid.
+    let toggled = shot_showing(
+        &chromium,
+        &format!("{url}?mode=wire&press=w"),
+        &tmp,
+        "toggled-1",
+        "1",
+        "solid",
+    );
+    assert!(is_object(toggled.pixel(centre1)), "toggle did not shade");
 
     stop.store(true, Ordering::Relaxed);
     publisher.join().unwrap();

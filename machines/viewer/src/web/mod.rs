@@ -8,7 +8,8 @@
 //! page drops old updates and never holds up the caller.
 //!
 //! The page takes `?mode=wire` (hidden-line wireframe) or `?mode=solid`
-//! (shaded, the default) and a button (or the `w` key) to toggle them. Its
+//! (shaded, the default) and a button (or the `w` key) to toggle them;
+//! `?press=w` presses the key at load (a test hook). Its
 //! `#status` element and `document.title` read
 //! `updates=N camera=ID mode=MODE time=T` for tests.
 

@@ -380,6 +380,10 @@
   document.getElementById("mode").addEventListener("click", toggle);
   window.addEventListener("keydown", (e) => { if (e.key === "w") toggle(); });
   window.addEventListener("resize", redraw);
+  // Test hook: `?press=w` presses keys at load, through the real handler.
+  for (const key of params.getAll("press")) {
+    window.dispatchEvent(new KeyboardEvent("keydown", { key }));
+  }
   redraw();
   connect();
 })();
