@@ -16,9 +16,9 @@
 //! the condition and estimates its noise from what it sees. Every subject
 //! runs every condition from its own, slightly different, start.
 //!
-//! **Result.** `cargo run -p view --example experiment_6_3 -- DIR 8 1`
-//! (8 subjects, seed 1, the defaults), mean +- sd of the completion time in
-//! seconds, all 8 trials completed unless marked:
+//! **Result.** `cargo run -p view --example experiment_6_3 -- DIR 8 1` or the
+//! test `full_experiment` (8 subjects, seed 1, the defaults); mean +- sd of
+//! the completion time in seconds, all 8 trials completed unless marked:
 //!
 //! ```text
 //!   sigma     B = 0.25 Hz        2.5 Hz          25 Hz
@@ -757,9 +757,11 @@ mod tests {
         }
     }
 
-    /// The full experiment of section 6.3 (8 subjects, 9 conditions).
+    /// The full experiment of section 6.3 (8 subjects, 9 conditions; under a
+    /// second with the test profile's optimisation): the thesis's
+    /// high-noise, high-bandwidth penalty appears. `--nocapture` prints the
+    /// table; `VIEW_EXPERIMENT_DIR` says where the report goes.
     #[test]
-    #[ignore]
     fn full_experiment() {
         let result = run(&ExperimentConfig::default());
         for c in &result.conditions {
@@ -781,5 +783,14 @@ mod tests {
             .unwrap_or_else(|_| std::env::temp_dir().join("view-experiment-6-3"));
         let files = result.write_report(&dir).unwrap();
         println!("wrote {files:#?}");
+        let penalty = result.penalty.unwrap();
+        assert!(penalty.appears, "{penalty:?}");
+        for c in result.conditions.iter().filter(|c| c.noise_m < 1e-3) {
+            assert_eq!(c.completed, c.trials, "{c:?}");
+        }
+        // At the matched bandwidth every subject finishes at every noise.
+        for c in result.conditions.iter().filter(|c| c.bandwidth_hz == 2.5) {
+            assert_eq!(c.completed, c.trials, "{c:?}");
+        }
     }
 }
