@@ -6,7 +6,8 @@
 //! - `figure_5_4.png`: one camera against three while the object is rotated
 //!   about x (thesis Figure 5.4 (a), (b1), (b3)): (a) recovered against set
 //!   rotation, (b1) the translation error along and across camera 0's optic
-//!   axis with camera 0 alone, (b3) the same with all three cameras;
+//!   axis with camera 0 alone, (b3) the same with all three cameras, (c) the
+//!   error along the axis of both on one logarithmic scale;
 //! - `figure_5_6.png`: convergence from a wrong pose (thesis Figure 5.6
 //!   (a)-(d)): translation and rotation error per iteration for the four
 //!   robust configurations, for a moderate and for a large initial error;
@@ -84,6 +85,10 @@ pub struct FiguresWritten {
     pub files: Vec<PathBuf>,
     /// RMS error along camera 0's optic axis, one camera / three cameras, mm.
     pub optic_axis_rms_mm: (f64, f64),
+    /// Median absolute error along camera 0's optic axis, one camera / three
+    /// cameras, mm (the RMS is dominated by any angle where one camera loses
+    /// the pose).
+    pub optic_axis_median_mm: (f64, f64),
     /// Translation error after three iterations per robust case, first example, mm.
     pub after_three_mm: Vec<(String, f64)>,
 }
@@ -107,7 +112,7 @@ pub fn write_thesis_figures(
     write_json(&path, &optic)?;
     files.push(path);
     let path = dir.join("figure_5_4.png");
-    save_panels_png(&path, &optic_axis_panels(&optic), 3)?;
+    save_panels_png(&path, &optic_axis_panels(&optic), 2)?;
     files.push(path);
 
     let convergence = ConvergenceData {
@@ -144,9 +149,15 @@ pub fn write_thesis_figures(
                 .collect()
         })
         .unwrap_or_default();
+    let median = |s: &[SweepPoint]| {
+        let mut v: Vec<f64> = s.iter().map(|p| p.along_mm.abs()).collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
     Ok(FiguresWritten {
         files,
         optic_axis_rms_mm: (rms(&optic.one_camera), rms(&optic.three_cameras)),
+        optic_axis_median_mm: (median(&optic.one_camera), median(&optic.three_cameras)),
         after_three_mm,
     })
 }
@@ -184,10 +195,25 @@ pub fn optic_axis_panels(data: &OpticAxisData) -> Vec<Plot> {
             )
             .dashed("zero", vec![(lo, 0.0), (hi, 0.0)])
     };
+    // Both camera sets on one logarithmic axis: the single camera's error
+    // along its optic axis is one to three orders of magnitude larger.
+    let magnitude = |s: &[SweepPoint]| -> Vec<(f64, f64)> {
+        s.iter()
+            .map(|p| (p.set_deg, p.along_mm.abs().max(1e-4)))
+            .collect()
+    };
+    let c = Plot::new("(c) |error along camera 0 optic axis|")
+        .x_label("set rotation about x [deg]")
+        .y_label("|translation error| [mm]")
+        .size(600, 450)
+        .log_y()
+        .line("1 camera", magnitude(&data.one_camera))
+        .line("3 cameras", magnitude(&data.three_cameras));
     vec![
         a,
         errors("(b1) 1 camera", &data.one_camera),
         errors("(b3) 3 cameras", &data.three_cameras),
+        c,
     ]
 }
 

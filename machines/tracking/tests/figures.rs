@@ -9,7 +9,7 @@ fn thesis_figures_are_written_as_non_trivial_pngs() {
     let written = write_thesis_figures(&dir, &FigureSettings::quick()).expect("figures");
     eprintln!("{written:?}");
     for (name, size) in [
-        ("figure_5_4.png", (1800, 450)),
+        ("figure_5_4.png", (1200, 900)),
         ("figure_5_6.png", (1200, 450)),
     ] {
         let path = dir.join(name);
@@ -27,6 +27,11 @@ fn thesis_figures_are_written_as_non_trivial_pngs() {
     // The figures say what the thesis's say.
     let (one, three) = written.optic_axis_rms_mm;
     assert!(one > 2.0 * three, "one camera {one} mm, three {three} mm");
+    let (one, three) = written.optic_axis_median_mm;
+    assert!(
+        one > 2.0 * three,
+        "median: one camera {one} mm, three {three} mm"
+    );
     let after = |n: &str| {
         written
             .after_three_mm
