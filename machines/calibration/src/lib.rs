@@ -13,7 +13,9 @@
 //!   per-point covariance from the arm's kinematic tolerances;
 //! - [`bundle`]: the bundle adjustment over all cameras and points with the
 //!   robot measurements as priors, equation (4.1), and its covariance;
-//! - [`tip`]: locating the cone tool's tip in an image and gating it.
+//! - [`tip`]: locating the cone tool's tip in an image and gating it;
+//! - [`procedure`]: the Figure 4.9 procedure, step by step, for a supervisor;
+//! - [`sim`] and [`sim_workcell`]: the simulated workcell.
 //!
 //! Conventions: world units metres, image units pixels; camera parameters
 //! `[fx fy u0 v0 ax ay az tx ty tz]` with positive focal lengths and the
@@ -33,11 +35,15 @@ pub mod procedure;
 pub mod robot;
 pub mod rq;
 pub mod sim;
+pub mod sim_workcell;
 pub mod tip;
 pub mod world_model;
 
 pub use bundle::{BundleInput, BundleResult, Observation, bundle_adjust};
 pub use error::CalibrationError;
+/// The image type the tip locator reads (re-exported for callers that
+/// hand it images without depending on `image` themselves).
+pub use image::GrayImage;
 pub use linear::{LinearCalibration, calibrate_linear};
 pub use lm::{LmConfig, LmReport, Termination};
 pub use pinhole::CameraVector;

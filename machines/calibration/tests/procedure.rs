@@ -96,3 +96,112 @@ fn experiment_produces_table_curves_and_movements() {
     let md = rep.table_markdown();
     assert!(md.contains("correlated world points"));
 }
+
+mod steps {
+    use calibration::CalibrationError;
+    use calibration::pinhole;
+    use calibration::procedure::{
+        BootstrapError, MAX_MANUAL_POINTS, Measurement, Procedure, ProcedureConfig, VisitPoint,
+        simulated_visit_points,
+    };
+    use calibration::sim::{SimConfig, SimScene};
+    use nalgebra::{Isometry3, Matrix3, Vector3};
+
+    fn scene() -> SimScene {
+        SimScene::thesis(SimConfig {
+            points: 12,
+            cube_points: 0,
+            ..SimConfig::default()
+        })
+    }
+
+    #[test]
+    fn a_camera_that_sees_nothing_fails_the_bootstrap_by_name() {
+        let scene = scene();
+        let mut proc = Procedure::new(
+            ProcedureConfig::default(),
+            3,
+            simulated_visit_points(&scene),
+        )
+        .unwrap();
+        while let Some(i) = proc.manual_target() {
+            let clicks: Vec<Option<[f64; 2]>> = scene
+                .cameras
+                .iter()
+                .enumerate()
+                .map(|(j, c)| {
+                    let u = pinhole::project(&c.params, &scene.points[i].truth)?;
+                    (j != 2).then_some([u.x, u.y])
+                })
+                .collect();
+            proc.record_click(i, &clicks);
+        }
+        assert_eq!(proc.manual_points().len(), 6);
+        let err = proc.bootstrap().unwrap_err();
+        assert_eq!(
+            err,
+            BootstrapError::Failed(CalibrationError::NoObservations { camera: 2 })
+        );
+        assert!(err.to_string().contains("camera 2"), "{err}");
+        // Without a calibration, measurements count as not found.
+        proc.begin_round();
+        assert_eq!(proc.measure(0, 0, None), Measurement::NotFound);
+        assert!(proc.finish_round().is_err());
+    }
+
+    #[test]
+    fn coplanar_manual_points_ask_for_more_then_fail_at_twelve() {
+        let scene = scene();
+        // A flat point set: no number of manual points helps.
+        let points: Vec<VisitPoint> = (0..20)
+            .map(|k| VisitPoint {
+                pose: Isometry3::translation(
+                    0.45 + 0.04 * (k % 5) as f64,
+                    0.1 + 0.05 * (k / 5) as f64,
+                    -0.25,
+                ),
+                covariance: Matrix3::identity() * 1e-8,
+            })
+            .collect();
+        let mut proc = Procedure::new(ProcedureConfig::default(), 3, points.clone()).unwrap();
+        let mut asked = 0;
+        let err = loop {
+            while let Some(i) = proc.manual_target() {
+                let x: Vector3<f64> = points[i].position();
+                let clicks: Vec<Option<[f64; 2]>> = scene
+                    .cameras
+                    .iter()
+                    .map(|c| pinhole::project(&c.params, &x).map(|u| [u.x, u.y]))
+                    .collect();
+                proc.record_click(i, &clicks);
+            }
+            match proc.bootstrap() {
+                Ok(_) => panic!("a flat point set calibrated"),
+                Err(BootstrapError::NeedMorePoints(_)) => asked += 1,
+                Err(BootstrapError::Failed(e)) => break e,
+            }
+        };
+        assert_eq!(asked, MAX_MANUAL_POINTS - 6);
+        assert_eq!(proc.manual_points().len(), MAX_MANUAL_POINTS);
+        assert!(
+            matches!(err, CalibrationError::CoplanarPoints { .. }),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn too_few_points_or_no_cameras_are_errors() {
+        let p = VisitPoint {
+            pose: Isometry3::identity(),
+            covariance: Matrix3::identity(),
+        };
+        assert!(Procedure::new(ProcedureConfig::default(), 3, vec![p; 5]).is_err());
+        assert!(Procedure::new(ProcedureConfig::default(), 0, vec![p; 8]).is_err());
+        let mut bad = vec![p; 8];
+        bad[3].covariance[(0, 0)] = f64::NAN;
+        assert!(matches!(
+            Procedure::new(ProcedureConfig::default(), 3, bad),
+            Err(CalibrationError::NonFinite { index: 3, .. })
+        ));
+    }
+}

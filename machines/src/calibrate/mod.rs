@@ -9,11 +9,13 @@
 //!
 //! - `--sim`: the simulated workcell (three cameras, a Puma 560 whose true
 //!   kinematics differ from its nominal model, the cone tool). The procedure
-//!   of Figure 4.9 runs: six manually placed points bootstrap a linear
-//!   calibration, then the arm visits `N` points (default 80, the last 27 a
-//!   10 cm cube), the tip is located in every rendered image, gated, and the
-//!   cameras re-calibrated, round after round until the focal lengths are
-//!   stable. Progress is printed to stderr, one line per round.
+//!   of Figure 4.9 runs under its supervisor, `fsm/calibrate.fsm`
+//!   ([`supervisor`], over the [`workcell::Workcell`] trait): six manually
+//!   placed points bootstrap a linear calibration, then the arm visits `N`
+//!   points (default 80, the last 27 a 10 cm cube), the tip is located in
+//!   every rendered image, gated, and the cameras re-calibrated, round after
+//!   round until the focal lengths are stable. Progress is printed to
+//!   stderr, one line per round; the supervisor writes the camera file.
 //! - `--observations`: calibrate offline from recorded correspondences, the
 //!   JSON format of [`calibration::observations`] (joint angles or world
 //!   points, and the tip's pixel in every camera).
@@ -22,18 +24,24 @@
 //! - `--report`: a directory for `calibration.json` (cameras, standard
 //!   deviations, LM report, rounds) and, with `--sim`, the thesis's
 //!   experiment on the located points: `table_4_1.md`, `experiment.json`,
-//!   `figure_4_11.png`, `figure_4_14.png`, `figure_4_14_vectors.png`.
+//!   `figure_4_11.png`, `figure_4_12.png`, `figure_4_13.png`,
+//!   `figure_4_14.png`, `figure_4_14_vectors.png`.
 //! - `--model`: the world-point error model (default correlated, coherence
 //!   `--coherence`, default 0.5 m).
+
+pub mod supervisor;
+pub mod workcell;
 
 use calibration::experiment;
 use calibration::observations::ObservationsFile;
 use calibration::pipeline::{Calibration, calibrate};
-use calibration::procedure::{ProcedureConfig, RoundReport, run_simulated};
+use calibration::procedure::{ProcedureConfig, RoundReport};
 use calibration::sim::{SimConfig, SimScene};
+use calibration::sim_workcell::SimWorkcell;
 use calibration::{LmConfig, WorldPointModel};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use supervisor::{CalibrateActions, Outcome, Progress};
 use vision::camera::{CameraEntry, CameraFile};
 
 /// Command-line arguments of `rig calibrate`.
@@ -199,6 +207,28 @@ struct CalibrationJson<'a> {
     lm: &'a calibration::LmReport,
 }
 
+/// The most workcell replies one simulated run may take (80 points, a few
+/// rounds, two replies per point: far below this).
+const MAX_SUPERVISOR_EVENTS: usize = 100_000;
+
+/// One line per supervisor progress report, on stderr.
+fn show_progress(p: &Progress) {
+    match p {
+        Progress::Round(r) => eprintln!(
+            "round {}: {} of {} tips accepted ({} gated out, {} not found); fx {:?}; RMS {:.3} px",
+            r.round,
+            r.accepted,
+            r.attempted,
+            r.gated_out,
+            r.failed,
+            r.focal.iter().map(|f| f[0].round()).collect::<Vec<_>>(),
+            r.rms_reprojection
+        ),
+        Progress::Written(path) => eprintln!("camera file written: {}", path.display()),
+        Progress::Failed(why) => eprintln!("calibration failed: {why}"),
+    }
+}
+
 /// Run `rig calibrate`.
 pub fn run(args: &CalibrateArgs) -> Result<CalibrationSummary, String> {
     let model = parse_model(&args.model, args.coherence)?;
@@ -220,24 +250,23 @@ pub fn run(args: &CalibrateArgs) -> Result<CalibrationSummary, String> {
             seed: args.seed,
             ..ProcedureConfig::default()
         };
-        let result = run_simulated(&scene, &procedure, |r| {
-            eprintln!(
-                "round {}: {} of {} tips accepted ({} gated out, {} not found); fx {:?}; RMS {:.3} px",
-                r.round,
-                r.accepted,
-                r.attempted,
-                r.gated_out,
-                r.failed,
-                r.focal.iter().map(|f| f[0].round()).collect::<Vec<_>>(),
-                r.rms_reprojection
-            )
-        })
-        .map_err(|e| e.to_string())?;
-        let sizes: Vec<(String, u32, u32)> = scene
-            .cameras
+        let workcell = SimWorkcell::new(scene.clone(), &procedure);
+        let actions = CalibrateActions::new(
+            Box::new(workcell),
+            procedure,
+            args.out.clone(),
+            Box::new(show_progress),
+        );
+        let mut machine = actions.machine();
+        let result = match supervisor::run(&mut machine, &mut (), MAX_SUPERVISOR_EVENTS) {
+            Outcome::Calibrated(result) => *result,
+            Outcome::Failed(message) => return Err(format!("calibration failed: {message}")),
+        };
+        let sizes: Vec<(String, u32, u32)> = machine
+            .actions()
+            .cameras()
             .iter()
-            .enumerate()
-            .map(|(j, c)| (format!("cam{j}"), c.width, c.height))
+            .map(|c| (c.name.clone(), c.width, c.height))
             .collect();
         let n_obs = result.data.observations.len();
         (
@@ -268,13 +297,16 @@ pub fn run(args: &CalibrateArgs) -> Result<CalibrationSummary, String> {
             .collect();
         (cal, sizes, data.observations.len(), Vec::new(), None, None)
     };
-    if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)
-            .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+    if !args.sim {
+        // The supervisor wrote the simulated run's file itself.
+        if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+        }
+        camera_file(&cal, &sizes)
+            .save(&args.out)
+            .map_err(|e| e.to_string())?;
     }
-    camera_file(&cal, &sizes)
-        .save(&args.out)
-        .map_err(|e| e.to_string())?;
     let mut summary = summarise(&cal, &sizes, model, &args.out);
     summary.observations = observations;
     summary.rounds = rounds;
