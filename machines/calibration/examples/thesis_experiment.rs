@@ -1,8 +1,10 @@
 //! The thesis's experiment in simulation, written to a report directory:
-//! `cargo run -p calibration --example thesis_experiment -- DIR [POINTS] [synthetic] [deflection=MM] [seed=S]`.
+//! `cargo run -p calibration --example thesis_experiment -- DIR [POINTS] [synthetic] [deflection=MM] [seed=S]`
+//! (`deflection=` adds an unmodelled Cartesian deflection on top of the
+//! robot model's own error).
 //!
 //! Runs the Figure 4.9 procedure (rendered images, tip location, gating),
-//! then Table 4.1 / Figure 4.11 / Figure 4.14 on the located tips (or, with
+//! then Table 4.1 / Figures 4.11 to 4.14 on the located tips (or, with
 //! `synthetic`, on true projections plus 0.1 px noise).
 use calibration::procedure::{ProcedureConfig, run_simulated};
 use calibration::sim::{SimConfig, SimScene};
