@@ -27,6 +27,24 @@
 //!   stage timings in microseconds, per object and iteration the counts of
 //!   visible control points, found edges, line and pose inliers, residuals).
 //!
+//! - `--camera-states 0,2`: estimate these cameras' parameters (indices in
+//!   camera-file order) in the filter as well (thesis section 5.3.4,
+//!   [`tracking::camera_states`]): for cameras that were nudged or
+//!   calibrated badly; the camera file's values are the starting point.
+//!   Name only the suspect cameras: the others fix the common frame.
+//!
+//! ```text
+//! rig track --experiments DIR
+//! ```
+//!
+//! runs the synthetic experiments of thesis section 5.3 on the rendered
+//! three-camera rig and writes Figures 5.4 (one camera against three, error
+//! along the optic axis) and 5.6 (convergence with and without the robust
+//! stages) as `figure_5_4.png` and `figure_5_6.png`, with their data as JSON
+//! ([`tracking::figures`]). It needs none of the other arguments; its summary
+//! lists the files (`figures`) and headline numbers. It takes a few seconds
+//! with an optimised build.
+//!
 //! [`run`] returns a [`TrackSummary`]; the binary prints it.
 
 use clap::Args;
@@ -45,20 +63,28 @@ use vision::source::sequence::ImageSequence;
 #[derive(Args, Clone, Debug, PartialEq)]
 pub struct TrackArgs {
     /// A ViSP `.cao` model to track (repeat for several objects).
-    #[arg(long = "model", value_name = "FILE.cao", required = true)]
+    #[arg(
+        long = "model",
+        value_name = "FILE.cao",
+        required_unless_present = "experiments"
+    )]
     pub models: Vec<PathBuf>,
     /// The calibrated cameras (TOML camera file).
-    #[arg(long, value_name = "FILE.toml")]
-    pub cameras: PathBuf,
+    #[arg(
+        long,
+        value_name = "FILE.toml",
+        required_unless_present = "experiments"
+    )]
+    pub cameras: Option<PathBuf>,
     /// The images: files in DIR (one camera) or DIR/cam0, DIR/cam1, ...
-    #[arg(long, value_name = "DIR")]
-    pub images: PathBuf,
+    #[arg(long, value_name = "DIR", required_unless_present = "experiments")]
+    pub images: Option<PathBuf>,
     /// Initial pose "tx ty tz qx qy qz qw" of each model, in model order.
     #[arg(long = "init", value_name = "POSE")]
     pub init: Vec<String>,
     /// Output trajectory (TUM format).
-    #[arg(long, value_name = "FILE.tum")]
-    pub out: PathBuf,
+    #[arg(long, value_name = "FILE.tum", required_unless_present = "experiments")]
+    pub out: Option<PathBuf>,
     /// Optional per-frame report (JSON).
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
@@ -68,6 +94,14 @@ pub struct TrackArgs {
     /// Frame rate of the sequence, frames per second (sets the filter's time step).
     #[arg(long, default_value_t = 25.0)]
     pub fps: f64,
+    /// Estimate these cameras' parameters in the filter too (section 5.3.4),
+    /// e.g. `--camera-states 0` or `0,2`.
+    #[arg(long, value_name = "CAMERAS", value_delimiter = ',')]
+    pub camera_states: Vec<usize>,
+    /// Instead of tracking: write the thesis's Figures 5.4 and 5.6 from the
+    /// synthetic experiments into DIR.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["models", "images", "out"])]
+    pub experiments: Option<PathBuf>,
 }
 
 /// What a `rig track` run did.
@@ -85,6 +119,10 @@ pub struct TrackSummary {
     pub median_ms: f64,
     /// Longest cycle, milliseconds.
     pub max_ms: f64,
+    /// With `--experiments`: the figure files written and their headline
+    /// numbers.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub figures: Option<tracking::figures::FiguresWritten>,
 }
 
 /// One object of a [`TrackSummary`].
@@ -105,6 +143,11 @@ impl std::fmt::Display for TrackSummary {
             "tracked {} frames from {} camera(s): {:.3} ms mean, {:.3} ms median, {:.3} ms max per frame",
             self.frames, self.cameras, self.mean_ms, self.median_ms, self.max_ms
         )?;
+        if let Some(fig) = &self.figures {
+            for file in &fig.files {
+                writeln!(f, "  wrote {}", file.display())?;
+            }
+        }
         for o in &self.objects {
             writeln!(
                 f,
@@ -172,13 +215,30 @@ pub fn tum_text(models: &[PathBuf], frames: &[FrameReport]) -> String {
 
 /// Run `rig track` (module docs).
 pub fn run(args: &TrackArgs) -> Result<TrackSummary, String> {
-    let camera_file = CameraFile::load(&args.cameras)
-        .map_err(|e| format!("camera file {}: {e}", args.cameras.display()))?;
+    if let Some(dir) = &args.experiments {
+        return run_experiments(dir);
+    }
+    let missing = |what: &str| format!("rig track needs {what} (or --experiments DIR)");
+    let cameras_path = args.cameras.as_ref().ok_or_else(|| missing("--cameras"))?;
+    let images_path = args.images.as_ref().ok_or_else(|| missing("--images"))?;
+    let out_path = args.out.as_ref().ok_or_else(|| missing("--out"))?;
+    if args.models.is_empty() {
+        return Err(missing("--model"));
+    }
+    let camera_file = CameraFile::load(cameras_path)
+        .map_err(|e| format!("camera file {}: {e}", cameras_path.display()))?;
     let cameras = camera_file.cameras();
     if cameras.is_empty() {
         return Err(format!(
             "camera file {} lists no camera",
-            args.cameras.display()
+            cameras_path.display()
+        ));
+    }
+    if let Some(c) = args.camera_states.iter().find(|&&c| c >= cameras.len()) {
+        return Err(format!(
+            "--camera-states names camera {c} but {} lists {}",
+            cameras_path.display(),
+            cameras.len()
         ));
     }
     if args.init.len() > args.models.len() {
@@ -195,6 +255,12 @@ pub fn run(args: &TrackArgs) -> Result<TrackSummary, String> {
     let config = TrackerConfig {
         spacing: args.spacing,
         frame_interval: 1.0 / args.fps,
+        camera_states: (!args.camera_states.is_empty()).then(|| {
+            tracking::camera_states::CameraStateConfig {
+                estimated: Some(args.camera_states.clone()),
+                ..Default::default()
+            }
+        }),
         ..TrackerConfig::default()
     };
     let mut tracker = Tracker::new(cameras.clone(), config);
@@ -207,15 +273,15 @@ pub fn run(args: &TrackArgs) -> Result<TrackSummary, String> {
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
         tracker.add_object(name.unwrap_or_else(|| format!("object{i}")), model, pose);
     }
-    let mut sequence = ImageSequence::open(&args.images)
+    let mut sequence = ImageSequence::open(images_path)
         .map_err(|e| e.to_string())?
         .with_frame_rate(args.fps);
     if sequence.camera_count() != cameras.len() {
         return Err(format!(
             "{} holds images for {} camera(s) but {} lists {}",
-            args.images.display(),
+            images_path.display(),
             sequence.camera_count(),
-            args.cameras.display(),
+            cameras_path.display(),
             cameras.len()
         ));
     }
@@ -235,14 +301,30 @@ pub fn run(args: &TrackArgs) -> Result<TrackSummary, String> {
             .map_err(|e| format!("frame {}: {e}", set.seq))?;
         reports.push(report);
     }
-    std::fs::write(&args.out, tum_text(&args.models, &reports))
-        .map_err(|e| format!("cannot write {}: {e}", args.out.display()))?;
+    std::fs::write(out_path, tum_text(&args.models, &reports))
+        .map_err(|e| format!("cannot write {}: {e}", out_path.display()))?;
     if let Some(path) = &args.report {
         let json = serde_json::to_string_pretty(&reports)
             .map_err(|e| format!("cannot encode the report: {e}"))?;
         std::fs::write(path, json).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     Ok(summarise(&args.models, cameras.len(), &reports))
+}
+
+/// `rig track --experiments DIR`: the thesis's Figures 5.4 and 5.6.
+pub fn run_experiments(dir: &std::path::Path) -> Result<TrackSummary, String> {
+    let figures =
+        tracking::figures::write_thesis_figures(dir, &tracking::figures::FigureSettings::default())
+            .map_err(|e| format!("experiments into {}: {e}", dir.display()))?;
+    Ok(TrackSummary {
+        frames: 0,
+        cameras: 3,
+        objects: Vec::new(),
+        mean_ms: 0.0,
+        median_ms: 0.0,
+        max_ms: 0.0,
+        figures: Some(figures),
+    })
 }
 
 fn summarise(models: &[PathBuf], cameras: usize, reports: &[FrameReport]) -> TrackSummary {
@@ -275,6 +357,7 @@ fn summarise(models: &[PathBuf], cameras: usize, reports: &[FrameReport]) -> Tra
         mean_ms,
         median_ms: ms.get(ms.len() / 2).copied().unwrap_or(0.0),
         max_ms: ms.last().copied().unwrap_or(0.0),
+        figures: None,
     }
 }
 

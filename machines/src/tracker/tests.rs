@@ -67,13 +67,15 @@ fn three_camera_sequence_is_tracked_to_a_tum_file() {
     let init = tracking::report::pose_array(&truth);
     let args = TrackArgs {
         models: vec![dir.join("box.cao")],
-        cameras: dir.join("cameras.toml"),
-        images: dir.clone(),
+        cameras: Some(dir.join("cameras.toml")),
+        images: Some(dir.clone()),
         init: vec![init.map(|v| v.to_string()).join(" ")],
-        out: dir.join("out.tum"),
+        out: Some(dir.join("out.tum")),
         report: Some(dir.join("report.json")),
         spacing: 0.01,
         fps: 25.0,
+        camera_states: vec![],
+        experiments: None,
     };
     let summary = run(&args).unwrap();
     assert_eq!(summary.frames, 4);
@@ -104,13 +106,15 @@ fn bad_inputs_give_errors_naming_the_file() {
     let dir = scratch("bad");
     let args = TrackArgs {
         models: vec![dir.join("missing.cao")],
-        cameras: dir.join("missing.toml"),
-        images: dir.clone(),
+        cameras: Some(dir.join("missing.toml")),
+        images: Some(dir.clone()),
         init: vec![],
-        out: dir.join("out.tum"),
+        out: Some(dir.join("out.tum")),
         report: None,
         spacing: 0.01,
         fps: 25.0,
+        camera_states: vec![],
+        experiments: None,
     };
     let err = run(&args).unwrap_err();
     assert!(err.contains("missing.toml"), "{err}");
@@ -146,13 +150,15 @@ fn castle_through_rig_track() {
     let init = tracking::report::pose_array(&seq.poses[0]);
     let args = TrackArgs {
         models: vec![dir.join("scene.cao")],
-        cameras: dir.join("camera.toml"),
-        images: root.join("Images"),
+        cameras: Some(dir.join("camera.toml")),
+        images: Some(root.join("Images")),
         init: vec![init.map(|v| v.to_string()).join(" ")],
-        out: dir.join("castle.tum"),
+        out: Some(dir.join("castle.tum")),
         report: None,
         spacing: 0.01,
         fps: 25.0,
+        camera_states: vec![],
+        experiments: None,
     };
     let summary = run(&args).unwrap();
     assert_eq!(summary.frames, 40);
@@ -169,4 +175,40 @@ fn castle_through_rig_track() {
     );
     assert!(worst < 3e-3, "worst translation error {worst} m");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[derive(clap::Parser, Debug)]
+struct Cli {
+    #[command(flatten)]
+    args: TrackArgs,
+}
+
+#[test]
+fn experiments_need_no_other_argument_and_tracking_needs_its_files() {
+    use clap::Parser;
+    let cli = Cli::try_parse_from(["track", "--experiments", "figs"]).unwrap();
+    assert_eq!(cli.args.experiments, Some(PathBuf::from("figs")));
+    assert!(cli.args.models.is_empty() && cli.args.cameras.is_none());
+    let err = Cli::try_parse_from(["track", "--model", "a.cao"]).unwrap_err();
+    assert!(err.to_string().contains("--cameras"), "{err}");
+    let cli = Cli::try_parse_from([
+        "track",
+        "--model",
+        "a.cao",
+        "--cameras",
+        "c.toml",
+        "--images",
+        "imgs",
+        "--out",
+        "o.tum",
+        "--camera-states",
+        "0,2",
+    ])
+    .unwrap();
+    assert_eq!(cli.args.camera_states, vec![0, 2]);
+    assert!(cli.args.experiments.is_none());
+    // Run without the files it needs: an error naming the argument.
+    let mut args = cli.args;
+    args.out = None;
+    assert!(run(&args).unwrap_err().contains("--out"));
 }

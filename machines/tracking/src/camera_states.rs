@@ -43,7 +43,7 @@
 //! so with every camera's parameters free only the priors `initial_sigma`
 //! hold that direction, and in our simulation the estimate drifts along it:
 //! camera 0 nudged by 0.3° and 3 px, all three cameras estimated, the pose
-//! error grows from about 3 mm to 6 mm over 60 frames (the plain filter's
+//! error grows from about 4 mm to 6 mm over 60 frames (the plain filter's
 //! error jumps between 0.05 and 5 mm as the robust pose stage keeps or
 //! drops the nudged camera). Holding one camera as the reference is not
 //! enough either (camera 1 nudged, cameras 1 and 2 estimated: 1.5 mm, worse

@@ -32,6 +32,26 @@
 //!
 //! Cameras, models, visibility and the renderer come from [`vision`].
 //!
+//! # What the tests show
+//!
+//! - `tests/castle.rs`: ViSP's castle sequence, 40 frames from the first
+//!   ground-truth pose (skipped when `../shared/data` is missing).
+//! - `tests/synthetic.rs`, on the rendered three-camera rig of
+//!   [`experiments`]: static accuracy below 0.5 mm / 0.1°; one camera against
+//!   three (Figure 5.4 data); convergence of the four robust configurations
+//!   (Figure 5.6 data); tracking kept (every frame tracked, error below
+//!   1 mm / 0.3°) through a 2.5 Hz, 20 mm sinusoid with 30 distractor
+//!   segments per camera redrawn every frame
+//!   (`sinusoid_with_distractors_stays_locked`), and through the same motion
+//!   with about half the object hidden from camera 0 by an occluder
+//!   (`partial_occlusion_of_one_camera_is_tolerated`); the peg and the hole
+//!   tracked together.
+//! - `tests/figures.rs`: Figures 5.4 and 5.6 written as PNG ([`figures`]).
+//! - `tests/camera_states.rs`: a nudged camera recalibrated by the filter
+//!   ([`camera_states`]).
+//! - `tests/initialise.rs`: picked points start the tracker.
+//! - `benches/frame.rs`: one full three-camera cycle.
+//!
 //! ```no_run
 //! use tracking::edge_search::GrayView;
 //! use tracking::tracker::{Tracker, TrackerConfig};
