@@ -56,19 +56,17 @@ struct RunArgs {
     /// Also reproduce the thesis's teleoperation figures (tapping, MEC, impact, Bode) in the report.
     #[arg(long)]
     experiments: bool,
-    /// Run against the hardware described in this file instead of the simulated rig.
+    /// Take the backend (simulated rig or SocketCAN), rate, limits and duration from this rig.toml.
     #[arg(long)]
     config: Option<PathBuf>,
 }
 
 fn run_default(args: &RunArgs) -> Result<(), String> {
-    if let Some(path) = &args.config {
-        return Err(format!(
-            "{}: the real-rig backend is not available in this build; \
-             the simulated rig runs without --config",
-            path.display()
-        ));
-    }
+    // rig.toml picks the backend, the rate, the limits and the duration.
+    let file = match &args.config {
+        Some(path) => Some(machines::rig::config::load(path).map_err(|e| e.to_string())?),
+        None => None,
+    };
     let scenario = scenario::Scenario {
         seconds: args.seconds,
         seed: args.seed,
@@ -78,12 +76,11 @@ fn run_default(args: &RunArgs) -> Result<(), String> {
         },
         ..scenario::Scenario::default()
     };
-    eprintln!(
-        "rig: teleop controller against the simulated rig (CAN {:?}, {:.1} s simulated, seed {})",
-        scenario.layout, scenario.seconds, scenario.seed
-    );
-    let total = scenario.seconds.max(1e-9);
-    let outcome = scenario::run(&scenario, |t| {
+    let total = file
+        .as_ref()
+        .map_or(scenario.seconds, |f| f.seconds)
+        .max(1e-9);
+    let progress = |t: f64| {
         eprint!(
             "\r  simulating {:5.1} / {:.1} s [{:3.0}%]",
             t,
@@ -91,7 +88,20 @@ fn run_default(args: &RunArgs) -> Result<(), String> {
             100.0 * t / total
         );
         let _ = std::io::stderr().flush();
-    })?;
+    };
+    let outcome = match &file {
+        Some(file) => {
+            eprintln!("rig: {}", file.describe());
+            file.run(progress)?
+        }
+        None => {
+            eprintln!(
+                "rig: teleop controller against the simulated rig (CAN {:?}, {:.1} s simulated, seed {})",
+                scenario.layout, scenario.seconds, scenario.seed
+            );
+            scenario::run(&scenario, progress)?
+        }
+    };
     eprintln!();
     print!("{}", report::summary_text(&outcome));
     report::write(&outcome, &args.report)?;

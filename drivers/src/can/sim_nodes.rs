@@ -99,7 +99,10 @@ impl SimCanDevices {
         }
     }
 
-    fn publish(&mut self) {
+    /// Send the devices' latest samples as frames (what [`Self::step`] does
+    /// after the physics; on its own, the samples a rig has before its
+    /// first cycle).
+    pub fn publish(&mut self) {
         self.seq = self.seq.wrapping_add(1);
         let faults = self.rig.faults;
         if !faults.master_silent

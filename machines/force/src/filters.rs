@@ -13,10 +13,23 @@
 //! that the band edges `w_lo`, `w_hi` map to the prototype frequency at which it
 //! attenuates `edge_attenuation_db`: `B = Ws (w_hi - w_lo)` with
 //! `Ws = (10^(A/10) - 1)^(1/2n)`. So the whole band `[f_lo, f_hi]` is
-//! attenuated by at least `A`; the defaults (5-25 Hz, `n = 6`, `A = 22 dB`)
-//! keep the gain within 0.5 dB of unity below 0.5 Hz and above 40 Hz. Each
-//! prototype pole `p` gives a section with zeros `+/- j w0` and poles the
-//! roots of `s^2 - (B/p) s + w0^2`; conjugate roots are paired into biquads.
+//! attenuated by at least `A`. Each prototype pole `p` gives a section with
+//! zeros `+/- j w0` and poles the roots of `s^2 - (B/p) s + w0^2`; conjugate
+//! roots are paired into biquads.
+//!
+//! The default prototype is the inverse Chebyshev (Chebyshev type II)
+//! low-pass instead: equiripple in its stop band, at least `A` down from the
+//! stop-band edge `Omega = 1` on, monotonic in its pass band, with zeros on
+//! the imaginary axis at `j / cos(theta_k)`. Its poles are the reciprocals
+//! of the Chebyshev type I poles for ripple `eps = (10^(A/10) - 1)^(-1/2)`.
+//! Mapped by the same transform with `B = w_hi - w_lo`, the band's edges fall
+//! at `Omega = 1`, so the whole band `[f_lo, f_hi]` is at least `A` down, and
+//! the transition outside it is much sharper than the Butterworth's: with the
+//! defaults (5-25 Hz, `n = 6`, `A = 22 dB`) the gain is within 0.35 dB of
+//! unity from 30 Hz up and within 0.001 dB below 0.5 Hz, where the
+//! Butterworth of the same order is still 9 dB down at 30 Hz. Each prototype
+//! pole and zero maps to two band-stop roots; the `n - m` prototype zeros at
+//! infinity (one for odd `n`) map to `+/- j w0`.
 
 use std::f64::consts::PI;
 
@@ -178,6 +191,17 @@ impl Filter for Cascade {
     }
 }
 
+/// The low-pass prototype a band-stop is built from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum BandStopResponse {
+    /// Maximally flat: `A` down at the band's edges, more inside, gentle
+    /// transitions.
+    Butterworth,
+    /// Chebyshev type II: at least `A` down across the band, equiripple,
+    /// sharp transitions, flat pass bands.
+    InverseChebyshev,
+}
+
 /// Specification of the band-stop of the force path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BandStopDesign {
@@ -187,8 +211,9 @@ pub struct BandStopDesign {
     pub high_hz: f64,
     /// Prototype order; the band-stop has twice this many poles.
     pub order: usize,
-    /// Attenuation at both edges (and more inside), dB.
+    /// Attenuation at both edges and at least as much inside, dB.
     pub edge_attenuation_db: f64,
+    pub response: BandStopResponse,
 }
 
 impl Default for BandStopDesign {
@@ -199,6 +224,7 @@ impl Default for BandStopDesign {
             high_hz: 25.0,
             order: 6,
             edge_attenuation_db: 22.0,
+            response: BandStopResponse::InverseChebyshev,
         }
     }
 }
@@ -226,9 +252,65 @@ impl BandStopDesign {
                 value: self.edge_attenuation_db,
             });
         }
-        let n = self.order;
         let w_lo = prewarp(self.low_hz, sample_rate_hz);
         let w_hi = prewarp(self.high_hz, sample_rate_hz);
+        match self.response {
+            BandStopResponse::Butterworth => Ok(self.butterworth(w_lo, w_hi, sample_rate_hz)),
+            BandStopResponse::InverseChebyshev => {
+                Ok(self.inverse_chebyshev(w_lo, w_hi, sample_rate_hz))
+            }
+        }
+    }
+
+    fn inverse_chebyshev(&self, w_lo: f64, w_hi: f64, sample_rate_hz: f64) -> Cascade {
+        let n = self.order;
+        let w0sq = w_lo * w_hi;
+        let bw = w_hi - w_lo;
+        let eps = 1.0 / (10f64.powf(self.edge_attenuation_db / 10.0) - 1.0).sqrt();
+        let mu = (1.0 / eps).asinh() / n as f64;
+        // The band-stop roots of one prototype root r: s^2 - (B/r) s + w0^2.
+        let map = |r: Complex<f64>| {
+            let c = Complex::new(bw, 0.0) / r;
+            let disc = (c * c - 4.0 * w0sq).sqrt();
+            [(c + disc) / 2.0, (c - disc) / 2.0]
+        };
+        let mut poles = Vec::with_capacity(2 * n);
+        let mut zeros = Vec::with_capacity(2 * n);
+        for k in 1..=n {
+            let theta = PI * (2 * k - 1) as f64 / (2 * n) as f64;
+            let p1 = Complex::new(-mu.sinh() * theta.sin(), mu.cosh() * theta.cos());
+            poles.extend(map(Complex::new(1.0, 0.0) / p1));
+            if theta.cos().abs() > 1e-9 {
+                zeros.extend(map(Complex::new(0.0, 1.0 / theta.cos())));
+            } else {
+                // A prototype zero at infinity: the band's centre.
+                let w0 = w0sq.sqrt();
+                zeros.extend([Complex::new(0.0, w0), Complex::new(0.0, -w0)]);
+            }
+        }
+        let zq = quadratics(&zeros);
+        let mut pq = quadratics(&poles);
+        // Each zero pair with the pole pair nearest in frequency (the
+        // sections' gains stay moderate).
+        let mut sections = Vec::with_capacity(n);
+        for z in zq {
+            let i = (0..pq.len())
+                .min_by(|&a, &b| (pq[a][2] - z[2]).abs().total_cmp(&(pq[b][2] - z[2]).abs()))
+                .unwrap_or(0);
+            let p = pq.swap_remove(i);
+            // Unit DC gain per section.
+            let g = p[2] / z[2];
+            sections.push(Biquad::from_analog(
+                [g * z[0], g * z[1], g * z[2]],
+                p,
+                sample_rate_hz,
+            ));
+        }
+        Cascade { sections }
+    }
+
+    fn butterworth(&self, w_lo: f64, w_hi: f64, sample_rate_hz: f64) -> Cascade {
+        let n = self.order;
         let w0sq = w_lo * w_hi;
         let ws = (10f64.powf(self.edge_attenuation_db / 10.0) - 1.0).powf(1.0 / (2.0 * n as f64));
         let bw = ws * (w_hi - w_lo);
@@ -255,8 +337,31 @@ impl BandStopDesign {
                 }
             }
         }
-        Ok(Cascade { sections })
+        Cascade { sections }
     }
+}
+
+/// Real quadratics `[1, -(r1 + r2), r1 r2]` from roots that come in
+/// conjugate pairs (real roots are paired with each other, in order).
+fn quadratics(roots: &[Complex<f64>]) -> Vec<[f64; 3]> {
+    let mut out = Vec::with_capacity(roots.len() / 2);
+    let mut real = Vec::new();
+    for r in roots {
+        if r.im > 1e-9 * r.norm().max(1.0) {
+            out.push([1.0, -2.0 * r.re, r.norm_sqr()]);
+        } else if r.im.abs() <= 1e-9 * r.norm().max(1.0) {
+            real.push(r.re);
+        }
+    }
+    for pair in real.chunks(2) {
+        match *pair {
+            [a, b] => out.push([1.0, -(a + b), a * b]),
+            // An odd real root cannot come from a real filter; keep it first-order.
+            [a] => out.push([0.0, 1.0, -a]),
+            _ => {}
+        }
+    }
+    out
 }
 
 /// Magnitude in dB.

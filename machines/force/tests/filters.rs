@@ -2,7 +2,9 @@
 //! analytic response and by running sinusoids through `step`.
 
 use force_reflection::backward::{BackwardConfig, ReflectionChannel};
-use force_reflection::filters::{BandStopDesign, Filter, db, first_order_low_pass, simulated_gain};
+use force_reflection::filters::{
+    BandStopDesign, BandStopResponse, Filter, db, first_order_low_pass, simulated_gain,
+};
 
 const FS: f64 = 1000.0;
 
@@ -28,6 +30,77 @@ fn notch_removes_5_to_25_hz_analytically() {
     }
 }
 
+/// The wording: content above 30 Hz passes unattenuated (under 1 dB).
+#[test]
+fn the_default_notch_passes_everything_above_30_hz() {
+    let notch = BandStopDesign::default().design(FS).unwrap();
+    for f in log_grid(30.0, 499.0, 200) {
+        let a = db(notch.frequency_response(f));
+        assert!(a.abs() < 1.0, "{f} Hz: {a} dB");
+    }
+    // The stop band is equiripple: every ripple trough reaches the set
+    // attenuation, none falls short of it.
+    let worst = log_grid(5.0, 25.0, 400)
+        .into_iter()
+        .map(|f| db(notch.frequency_response(f)))
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!((worst + 22.0).abs() < 0.05, "{worst} dB");
+    let mut n = notch.clone();
+    for f in [30.0, 35.0] {
+        let g = simulated_gain(&mut n, f, FS, 8.0, 10);
+        assert!((20.0 * g.log10()).abs() < 1.0, "{f} Hz: gain {g}");
+    }
+}
+
+/// The Butterworth band-stop of the same order and edges, still available,
+/// is 9 dB down at 30 Hz and flat only from 40 Hz.
+#[test]
+fn the_butterworth_notch_has_the_gentler_transition() {
+    let butter = BandStopDesign {
+        response: BandStopResponse::Butterworth,
+        ..BandStopDesign::default()
+    }
+    .design(FS)
+    .unwrap();
+    for f in log_grid(5.0, 25.0, 100) {
+        assert!(db(butter.frequency_response(f)) <= -20.0, "{f} Hz");
+    }
+    let at30 = db(butter.frequency_response(30.0));
+    assert!(at30 < -5.0, "{at30} dB");
+    for f in log_grid(40.0, 499.0, 50) {
+        assert!(db(butter.frequency_response(f)).abs() < 1.0, "{f} Hz");
+    }
+}
+
+#[test]
+fn inverse_chebyshev_notches_of_any_order_meet_their_attenuation() {
+    for order in 1..=10 {
+        for attenuation in [10.0, 22.0, 40.0] {
+            let d = BandStopDesign {
+                order,
+                edge_attenuation_db: attenuation,
+                ..BandStopDesign::default()
+            };
+            let n = d.design(FS).unwrap();
+            assert_eq!(n.sections.len(), order);
+            for f in log_grid(5.0, 25.0, 100) {
+                let a = db(n.frequency_response(f));
+                assert!(
+                    a <= -attenuation + 1e-6,
+                    "n {order}, A {attenuation}: {f} Hz {a} dB"
+                );
+            }
+            let dc = n.frequency_response(0.0).norm();
+            assert!((dc - 1.0).abs() < 1e-6, "n {order}: DC gain {dc}");
+            // Stable: every pole inside the unit circle.
+            for s in &n.sections {
+                let [a1, a2] = s.a;
+                assert!(a2.abs() < 1.0 && a1.abs() < 1.0 + a2, "n {order}: {s:?}");
+            }
+        }
+    }
+}
+
 #[test]
 fn notch_removes_5_to_25_hz_in_simulation() {
     let mut notch = BandStopDesign::default().design(FS).unwrap();
@@ -35,7 +108,7 @@ fn notch_removes_5_to_25_hz_in_simulation() {
         let g = simulated_gain(&mut notch, f, FS, 4.0, 20);
         assert!(20.0 * g.log10() <= -20.0, "{f} Hz: gain {g}");
     }
-    for f in [0.3, 0.5, 40.0, 60.0, 150.0] {
+    for f in [0.3, 0.5, 30.0, 40.0, 60.0, 150.0] {
         let g = simulated_gain(&mut notch, f, FS, 8.0, 6);
         assert!((20.0 * g.log10()).abs() < 1.0, "{f} Hz: gain {g}");
     }

@@ -5,6 +5,7 @@
 //! can be injected at set times (a device going silent, bus loss). The run
 //! returns data: the summary, the supervisor's log and its dispatch trace.
 
+use super::config::SafetyLimits;
 use super::io::{RigIo, SimCanRig};
 use super::teleop::{Event, Machine, TeleopActions, TeleopConfig, TeleopLog};
 use drivers::can::candump::{LogEntry, Replay};
@@ -29,6 +30,10 @@ pub struct Scenario {
     pub injections: Vec<(f64, Injection)>,
     /// Log every CAN frame (candump format) into the outcome.
     pub record_can: bool,
+    /// Control loop rate (Hz); the simulated rig samples at the same rate.
+    pub cycle_hz: f64,
+    /// The supervisor's limits.
+    pub safety: SafetyLimits,
 }
 
 impl Default for Scenario {
@@ -47,6 +52,8 @@ impl Default for Scenario {
             },
             injections: Vec::new(),
             record_can: false,
+            cycle_hz: 1000.0,
+            safety: SafetyLimits::default(),
         }
     }
 }
@@ -96,23 +103,49 @@ pub fn run(scenario: &Scenario, progress: impl FnMut(f64)) -> Result<Outcome, St
     let mut config = RigConfig {
         seed: scenario.seed,
         operator: scenario.operator.clone(),
+        sample_rate_hz: scenario.cycle_hz,
         ..RigConfig::default()
     };
     // The table 3 mm below the tool's starting point: the taps reach it.
     let tip_z = config.puma.forward(&config.slave_start).translation.z;
     config.environment = drivers::sim::Environment::table(tip_z - TABLE_BELOW_START, 2e4, 20.0);
-    let mut teleop = TeleopConfig {
-        puma: config.puma.clone(),
-        master: config.master.clone(),
-        ..TeleopConfig::default()
-    };
-    teleop.backward.force_ratio = 0.5;
+    let teleop = teleop_config(scenario, &config);
     let mut io = SimCanRig::new(config, scenario.layout);
     io.schedule(scenario.injections.clone());
     if scenario.record_can {
         io.bus.start_log("vcan0");
     }
-    drive(io, teleop, scenario.seconds, progress)
+    drive(io, teleop, scenario.seconds, scenario.cycle_hz, progress)
+}
+
+/// The controller's settings for `scenario` on a rig built from `rig`.
+fn teleop_config(scenario: &Scenario, rig: &RigConfig) -> TeleopConfig {
+    let mut teleop = TeleopConfig {
+        puma: rig.puma.clone(),
+        master: rig.master.clone(),
+        period_s: 1.0 / scenario.cycle_hz,
+        force_limit: scenario.safety.force_limit_n,
+        silence_cycles: scenario.safety.silence_cycles,
+        ..TeleopConfig::default()
+    };
+    teleop.forward.sample_rate_hz = scenario.cycle_hz;
+    teleop.backward.sample_rate_hz = scenario.cycle_hz;
+    teleop.backward.force_ratio = 0.5;
+    teleop.backward.max_force = scenario.safety.max_reflected_force_n;
+    teleop.backward.max_torque = scenario.safety.max_reflected_torque_nm;
+    teleop
+}
+
+/// Run the supervisor over real devices (`io` keeps wall-clock time) with
+/// `scenario`'s rate, limits and duration. The arms are the nominal ones of
+/// the simulated rig (the same Puma and Stewart platform).
+pub fn drive_real<IO: RigIo + 'static>(
+    io: IO,
+    scenario: &Scenario,
+    progress: impl FnMut(f64),
+) -> Result<Outcome, String> {
+    let teleop = teleop_config(scenario, &RigConfig::default());
+    drive(io, teleop, scenario.seconds, scenario.cycle_hz, progress)
 }
 
 /// Replay a recorded run's device frames (`log`, as [`Outcome::can_log`]
@@ -131,7 +164,7 @@ pub fn replay(log: Vec<LogEntry>, layout: Layout, seconds: f64) -> Result<Outcom
         link: CanLink::single(Replay::filtered(log, devices_only), layout, leg_mid),
         time: 0.0,
     };
-    drive(io, teleop, seconds, |_| {})
+    drive(io, teleop, seconds, 1000.0, |_| {})
 }
 
 fn is_command(id: u32) -> bool {
@@ -185,6 +218,7 @@ fn drive<IO: RigIo + 'static>(
     io: IO,
     teleop: TeleopConfig,
     seconds: f64,
+    cycle_hz: f64,
     mut progress: impl FnMut(f64),
 ) -> Result<Outcome, String> {
     let out = Arc::new(Mutex::new(None));
@@ -194,7 +228,7 @@ fn drive<IO: RigIo + 'static>(
     };
     let tracer = Tracer::ring(1 << 20);
     let mut sim = Sim::new();
-    let period = Duration::from_millis(1);
+    let period = Duration::from_secs_f64(1.0 / cycle_hz.clamp(1.0, 1e5));
     let address = sim.add(
         Process::new("teleop", Machine::new(SharedActions(shared)), ())
             .timer(Timer::every(period, Event::Tick, ()))

@@ -92,6 +92,9 @@ pub struct TeleopActions<IO: RigIo> {
     pub io: IO,
     pub config: TeleopConfig,
     pub log: TeleopLog,
+    /// The wrench displayed at the master by the last teleop cycle (master
+    /// axes), for experiments that trace it.
+    pub last_reflected: Option<Vector6<f64>>,
     cycle: Option<TeleopCycle>,
     hold: Option<Joints>,
     buttons: Buttons,
@@ -111,6 +114,7 @@ impl<IO: RigIo> TeleopActions<IO> {
                 sample_every: 10,
                 ..TeleopLog::default()
             },
+            last_reflected: None,
             cycle: None,
             hold: None,
             buttons: Buttons::default(),
@@ -188,6 +192,7 @@ impl<IO: RigIo> TeleopActions<IO> {
         sent.map_err(|e| self.err("slave command refused", e))?;
         let sent = self.io.master().command_efforts(&out.efforts);
         sent.map_err(|e| self.err("master command refused", e))?;
+        self.last_reflected = Some(out.reflected);
         let reflected = out.reflected.fixed_rows::<3>(0).norm();
         self.log.peak_reflected = self.log.peak_reflected.max(reflected);
         self.last_command_z = Some(command.translation.z);

@@ -54,7 +54,7 @@ mod tests {
             if (5.0..=25.0).contains(f) {
                 assert!(*g <= -20.0, "{f} Hz: {g} dB");
             }
-            if *f <= 0.5 || *f >= 40.0 {
+            if *f <= 0.5 || *f >= 30.0 {
                 assert!(g.abs() < 1.0, "{f} Hz: {g} dB");
             }
         }

@@ -15,9 +15,17 @@
 //! The tracker is modelled at 25 Hz: the true gap plus a per-run bias
 //! (calibration error, sigma 1.5 mm, our assumption) and white noise of
 //! sigma 0.5 mm (the thesis's Figure 5.12).
+//!
+//! The controller reaches the slave and the wrist sensor directly or through
+//! the virtual CAN bus ([`ImpactConfig::transport`]). It does not run inside
+//! the teleop supervisor: this is the thesis's automatic approach (a
+//! constant-speed descent stopped by a force threshold, with a no-proximity
+//! baseline), which `teleop.fsm` has no state for. Its Impact-Approach state
+//! instead limits the operator's own descent by the same [`ApproachBrake`]
+//! and hands back to position-force control at predicted contact.
 
-use drivers::sim::{Environment, RigConfig, SimProximity, SimRig};
-use drivers::{ForceTorqueSensor, SlaveDevice};
+use crate::rig::io::{RigIo, SimIo, Transport};
+use drivers::sim::{Environment, RigConfig, SimProximity};
 use force_reflection::ApproachBrake;
 
 /// How the approach is controlled.
@@ -45,6 +53,8 @@ pub struct ImpactConfig {
     pub tracker_sigma: f64,
     pub tracker_bias_sigma: f64,
     pub duration_s: f64,
+    /// How the controller reaches the devices.
+    pub transport: Transport,
 }
 
 impl Default for ImpactConfig {
@@ -60,6 +70,7 @@ impl Default for ImpactConfig {
             tracker_sigma: 0.0005,
             tracker_bias_sigma: 0.0015,
             duration_s: 8.0,
+            transport: Transport::Direct,
         }
     }
 }
@@ -88,7 +99,7 @@ pub fn impact_run(cfg: &ImpactConfig, mode: ImpactMode, seed: u64) -> Result<Imp
     let tip_radius = 0.005;
     let surface = start.translation.z - tip_radius - cfg.start_gap;
     rig_cfg.environment = Environment::table(surface, cfg.stiffness, 50.0);
-    let mut rig = SimRig::new(rig_cfg);
+    let mut io = SimIo::new(rig_cfg, cfg.transport);
 
     let mut tracker = SimProximity::new(
         seed.wrapping_mul(7919).wrapping_add(17),
@@ -106,15 +117,15 @@ pub fn impact_run(cfg: &ImpactConfig, mode: ImpactMode, seed: u64) -> Result<Imp
     let mut peak: f64 = 0.0;
     let mut tail = Vec::new();
     for k in 0..steps {
-        rig.step();
-        let s = rig.slave.read().map_err(|e| e.to_string())?;
-        let w = rig.sensor.read().map_err(|e| e.to_string())?;
+        io.exchange();
+        let s = io.slave().read().map_err(|e| e.to_string())?;
+        let w = io.sensor().read().map_err(|e| e.to_string())?;
         let measured = w.force.norm();
         if measured >= cfg.target_force {
             stopped = true;
         }
         // The tracker's estimate of the gap, at frame rate.
-        let (tip, _) = rig.slave.arm.tip();
+        let (tip, _) = io.rig().slave.arm.tip();
         let estimate = tracker.measure(tip.z - tip_radius - surface);
         let (wanted, decel) = if stopped {
             (0.0, cfg.stop_decel)
@@ -144,9 +155,9 @@ pub fn impact_run(cfg: &ImpactConfig, mode: ImpactMode, seed: u64) -> Result<Imp
         let q = puma
             .inverse_nearest(&command, &s.joints)
             .map_err(|e| e.to_string())?;
-        rig.slave.command_joints(&q).map_err(|e| e.to_string())?;
+        io.slave().command_joints(&q).map_err(|e| e.to_string())?;
 
-        let f = rig.contact_force.norm();
+        let f = io.rig().contact_force.norm();
         peak = peak.max(f);
         if k % 10 == 0 {
             force.push((k as f64 * dt, f));
@@ -196,6 +207,41 @@ pub fn exceeds(run: &ImpactRun, target: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Over the CAN bus the readings and commands are quantised (FD: 0.1 urad
+    /// joints, 0.1 mN forces), so the runs are not bit-identical; measured
+    /// (seed 3), every force sample agrees within 0.001 N.
+    #[test]
+    fn over_the_can_bus_the_impacts_give_the_direct_results() {
+        let direct = ImpactConfig::default();
+        let can = ImpactConfig {
+            transport: Transport::Can(drivers::can::Layout::Fd),
+            ..direct
+        };
+        for mode in [
+            ImpactMode::NoProximity,
+            ImpactMode::Brake { lead_s: 2.0 },
+            ImpactMode::Brake { lead_s: 1.0 },
+        ] {
+            let d = impact_run(&direct, mode, 3).unwrap();
+            let c = impact_run(&can, mode, 3).unwrap();
+            let worst = d
+                .force
+                .iter()
+                .zip(&c.force)
+                .map(|(a, b)| (a.1 - b.1).abs())
+                .fold(0.0, f64::max);
+            println!(
+                "{mode:?}: peak {:.3} / {:.3} N, final {:.3} / {:.3} N, worst sample {worst:.3} N",
+                d.peak_force, c.peak_force, d.final_force, c.final_force
+            );
+            assert_eq!(d.tracker_bias, c.tracker_bias);
+            assert!(worst < 0.05, "{mode:?}: {worst} N");
+            assert!((d.peak_force - c.peak_force).abs() < 0.05, "{mode:?}");
+            assert!((d.final_force - c.final_force).abs() < 0.05, "{mode:?}");
+            assert_eq!(exceeds(&d, 50.0), exceeds(&c, 50.0), "{mode:?}");
+        }
+    }
 
     #[test]
     fn figure_5_13_qualitative_results() {
