@@ -7,3 +7,4 @@ pub mod rig;
 pub mod teleop;
 pub mod tracker;
 pub mod view;
+pub mod workcell;

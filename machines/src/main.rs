@@ -1,14 +1,21 @@
 //! `rig`: the teleoperation rig's supervisor.
 //!
-//! With no subcommand it runs the default scenario: the teleop controller
-//! against the simulated rig over a virtual CAN bus, with a progress line, a
-//! summary, and a report directory. `rig track` and `rig calibrate` are the
-//! offline tracking and calibration tools.
+//! With no subcommand it runs the whole simulated rig: the teleop, tracker
+//! and view supervisors on the runtime, the model operator inserting a peg
+//! into a hole through the master while the tracker follows both in three
+//! rendered cameras and the view controller shows them (in a web viewer on
+//! 127.0.0.1 unless `--headless`); a progress line, a summary and a report
+//! directory. `--teleop-only` (or `--config rig.toml`) runs the teleop
+//! controller alone (the tapping scenario, or the rig the file describes).
+//! `rig track` and `rig calibrate` are the offline tracking and calibration
+//! tools.
 
 use clap::{Parser, Subcommand, ValueEnum};
 use drivers::can::Layout;
 use machines::rig::{report, scenario};
+use machines::workcell;
 use std::io::Write;
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -41,7 +48,23 @@ enum LayoutArg {
 
 #[derive(clap::Args)]
 struct RunArgs {
-    /// Simulated seconds to run.
+    /// Run the teleop controller alone against the simulated rig (the tapping scenario).
+    #[arg(long)]
+    teleop_only: bool,
+    /// Whole rig: do not start the web viewer.
+    #[arg(long)]
+    headless: bool,
+    /// Whole rig: where the web viewer listens (port 0: any free port).
+    #[arg(long, default_value = "127.0.0.1:0")]
+    viewer: SocketAddr,
+    /// Whole rig: keep simulated time from running ahead of wall-clock time
+    /// (to watch the viewer).
+    #[arg(long)]
+    realtime: bool,
+    /// Whole rig: give up after this many simulated seconds.
+    #[arg(long, default_value_t = 30.0)]
+    task_limit: f64,
+    /// Simulated seconds to run (teleop only).
     #[arg(long, default_value_t = 6.0)]
     seconds: f64,
     /// Seed of the simulated rig (noise, biases).
@@ -113,10 +136,79 @@ fn run_default(args: &RunArgs) -> Result<(), String> {
     Ok(())
 }
 
+fn run_whole_rig(args: &RunArgs) -> Result<(), String> {
+    let rig = workcell::scenario::WholeRig {
+        seed: args.seed,
+        limit_s: args.task_limit,
+        layout: match args.layout {
+            LayoutArg::Classic => Layout::Classic,
+            LayoutArg::Fd => Layout::Fd,
+        },
+        ..workcell::scenario::WholeRig::default()
+    };
+    eprintln!(
+        "rig: the whole simulated rig (teleop, tracker and view supervisors; \
+         the model operator inserts the peg; seed {}, CAN {:?})",
+        rig.seed, rig.layout
+    );
+    let web = if args.headless {
+        None
+    } else {
+        let scene = workcell::display::scene(&rig.workcell());
+        let web = viewer::WebViewer::start(args.viewer, scene)
+            .map_err(|e| format!("cannot start the web viewer on {}: {e}", args.viewer))?;
+        eprintln!("rig: web viewer at {}", web.url());
+        Some(web)
+    };
+    let started = std::time::Instant::now();
+    let (mut shown, mut printed) = (0, f64::NEG_INFINITY);
+    let outcome = workcell::scenario::run(&rig, |p| {
+        if let Some(web) = &web
+            && p.view_version != shown
+        {
+            shown = p.view_version;
+            web.publish(&workcell::display::update(p));
+        }
+        if args.realtime {
+            let ahead = p.t - started.elapsed().as_secs_f64();
+            if ahead > 0.0 {
+                std::thread::sleep(std::time::Duration::from_secs_f64(ahead));
+            }
+        }
+        if p.t - printed >= 0.1 {
+            printed = p.t;
+            let error = p.peg_error_mm.map_or("-".into(), |e| format!("{e:.2} mm"));
+            eprint!(
+                "\r  {:5.1} s  operator {:<10} teleop {:<15} tracker {:<10} view {:<14} peg error {:<9}",
+                p.t,
+                workcell::summary::phase_name(p.phase),
+                p.states[0].1,
+                p.states[1].1,
+                p.states[2].1,
+                error
+            );
+            let _ = std::io::stderr().flush();
+        }
+    })?;
+    eprintln!();
+    let figures = workcell::summary::Figures::of(&outcome, rig.camera_hz);
+    print!(
+        "{}",
+        workcell::summary::text(&figures, &outcome.state_changes)
+    );
+    workcell::report::write(&outcome, &figures, &args.report)?;
+    println!("report written to {}", args.report.display());
+    if let Some(web) = web {
+        web.shutdown();
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        None => run_default(&cli.run),
+        None if cli.run.teleop_only || cli.run.config.is_some() => run_default(&cli.run),
+        None => run_whole_rig(&cli.run),
         Some(Command::Track(a)) => machines::tracker::run(a).map(|s| {
             println!("{}", serde_json::to_string_pretty(&s).unwrap_or_default());
         }),

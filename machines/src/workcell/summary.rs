@@ -1,0 +1,289 @@
+//! The figures of a whole-rig run ([`Figures`], the report's `summary.json`)
+//! and its human-readable summary.
+
+use super::scenario::{Outcome, StateChange, TrackingSample};
+use view::model_operator::Phase;
+
+/// Order statistics of a set of cycle times.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct CycleStats {
+    pub count: usize,
+    pub mean_us: f64,
+    pub median_us: f64,
+    pub p99_us: f64,
+    pub max_us: f64,
+    /// The cycle's period (us) and how many cycles took longer.
+    pub budget_us: f64,
+    pub over_budget: usize,
+}
+
+impl CycleStats {
+    /// The statistics of `us` against a period of `budget_us`.
+    pub fn of(us: &[f64], budget_us: f64) -> CycleStats {
+        let mut sorted: Vec<f64> = us.iter().copied().filter(|v| v.is_finite()).collect();
+        sorted.sort_by(f64::total_cmp);
+        let n = sorted.len();
+        let at = |q: f64| {
+            if n == 0 {
+                0.0
+            } else {
+                sorted[((q * (n - 1) as f64).round() as usize).min(n - 1)]
+            }
+        };
+        CycleStats {
+            count: n,
+            mean_us: if n == 0 {
+                0.0
+            } else {
+                sorted.iter().sum::<f64>() / n as f64
+            },
+            median_us: at(0.5),
+            p99_us: at(0.99),
+            max_us: at(1.0),
+            budget_us,
+            over_budget: sorted.iter().filter(|v| **v > budget_us).count(),
+        }
+    }
+}
+
+/// Translation and rotation error of one tracked object.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ErrorStats {
+    pub frames: usize,
+    pub rms_mm: f64,
+    pub max_mm: f64,
+    pub rms_deg: f64,
+    pub max_deg: f64,
+}
+
+impl ErrorStats {
+    fn of(samples: impl Iterator<Item = (f64, f64)>) -> ErrorStats {
+        let (mut n, mut sum_t, mut sum_r, mut max_t, mut max_r) =
+            (0usize, 0.0, 0.0, 0.0f64, 0.0f64);
+        for (t, r) in samples {
+            n += 1;
+            sum_t += t * t;
+            sum_r += r * r;
+            max_t = max_t.max(t);
+            max_r = max_r.max(r);
+        }
+        let rms = |s: f64| if n == 0 { 0.0 } else { (s / n as f64).sqrt() };
+        ErrorStats {
+            frames: n,
+            rms_mm: rms(sum_t),
+            max_mm: max_t,
+            rms_deg: rms(sum_r),
+            max_deg: max_r,
+        }
+    }
+}
+
+/// The run in figures.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Figures {
+    pub seed: u64,
+    pub simulated_s: f64,
+    pub wall_s: f64,
+    pub inserted: bool,
+    pub task_time_s: Option<f64>,
+    pub operator_done_s: Option<f64>,
+    pub operator_gain: Option<f64>,
+    pub operator_noise_mm: Option<f64>,
+    /// When the operator entered each phase (s).
+    pub phases: Vec<(String, f64)>,
+    /// Tracking error against the simulation's truth over every frame set,
+    /// and over those after the first `settle_s` (the tracker converging
+    /// from its initial poses).
+    pub peg_error: ErrorStats,
+    pub hole_error: ErrorStats,
+    pub peg_error_settled: ErrorStats,
+    pub hole_error_settled: ErrorStats,
+    pub settle_s: f64,
+    pub peak_contact_n: f64,
+    pub peak_wrist_n: f64,
+    pub peak_reflected_n: f64,
+    pub teleop_cycle: CycleStats,
+    pub tracker_cycle: CycleStats,
+    pub render: CycleStats,
+    pub state_changes: usize,
+    pub final_states: Vec<(String, String)>,
+    pub faults: Vec<String>,
+    pub dispatches: u64,
+    pub can_frames: u64,
+    pub can_missing: u64,
+}
+
+/// Frames in the first this many seconds are the tracker converging.
+pub const SETTLE_S: f64 = 0.5;
+
+impl Figures {
+    pub fn of(outcome: &Outcome, camera_hz: f64) -> Figures {
+        let settled = |s: &&TrackingSample| s.t >= SETTLE_S;
+        let peg = |s: &TrackingSample| (s.peg_mm, s.peg_deg);
+        let hole = |s: &TrackingSample| (s.hole_mm, s.hole_deg);
+        let tr = &outcome.tracking;
+        Figures {
+            seed: outcome.seed,
+            simulated_s: outcome.seconds,
+            wall_s: outcome.wall_s,
+            inserted: outcome.inserted,
+            task_time_s: outcome.task_time_s,
+            operator_done_s: outcome.operator_done_s,
+            operator_gain: outcome.operator_gain,
+            operator_noise_mm: outcome.operator_noise_m.map(|n| n * 1e3),
+            phases: outcome
+                .phases
+                .iter()
+                .map(|p| (phase_name(p.phase).to_string(), p.t))
+                .collect(),
+            peg_error: ErrorStats::of(tr.iter().map(peg)),
+            hole_error: ErrorStats::of(tr.iter().map(hole)),
+            peg_error_settled: ErrorStats::of(tr.iter().filter(settled).map(peg)),
+            hole_error_settled: ErrorStats::of(tr.iter().filter(settled).map(hole)),
+            settle_s: SETTLE_S,
+            peak_contact_n: outcome.peak_contact_n,
+            peak_wrist_n: outcome.peak_wrist_n,
+            peak_reflected_n: outcome.peak_reflected_n,
+            teleop_cycle: CycleStats::of(&outcome.teleop_cycle_us, 1e3),
+            tracker_cycle: CycleStats::of(&outcome.tracker_cycle_us, 1e6 / camera_hz),
+            render: CycleStats::of(&outcome.render_us, 1e6 / camera_hz),
+            state_changes: outcome.state_changes.len(),
+            final_states: outcome.final_states.clone(),
+            faults: outcome.faults.clone(),
+            dispatches: outcome.dispatches,
+            can_frames: outcome.link.frames,
+            can_missing: outcome.link.missing,
+        }
+    }
+}
+
+/// The phase's name as the report writes it.
+pub fn phase_name(phase: Phase) -> &'static str {
+    match phase {
+        Phase::Ballistic => "ballistic",
+        Phase::Align => "align",
+        Phase::Insert => "insert",
+        Phase::Done => "done",
+    }
+}
+
+/// The state changes as text lines: time (ms), process, event, from -> to.
+pub fn state_change_lines(changes: &[StateChange]) -> Vec<String> {
+    changes
+        .iter()
+        .map(|c| {
+            format!(
+                "{:8.3} s  {:<8} {:<22} {} -> {}",
+                c.t, c.process, c.event, c.from, c.to
+            )
+        })
+        .collect()
+}
+
+/// A short human-readable summary.
+pub fn text(f: &Figures, changes: &[StateChange]) -> String {
+    let mut s = String::new();
+    let secs = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("{v:.2} s"));
+    s += &format!(
+        "peg {} (task time {}, operator done {}), {:.1} s simulated in {:.1} s of wall time\n",
+        if f.inserted {
+            "inserted"
+        } else {
+            "NOT inserted"
+        },
+        secs(f.task_time_s),
+        secs(f.operator_done_s),
+        f.simulated_s,
+        f.wall_s
+    );
+    let phases: Vec<String> = f
+        .phases
+        .iter()
+        .map(|(p, t)| format!("{p} {t:.2} s"))
+        .collect();
+    s += &format!("operator phases: {}", phases.join(", "));
+    if let (Some(k), Some(n)) = (f.operator_gain, f.operator_noise_mm) {
+        s += &format!(" (gain {k:.2}, display noise seen {n:.2} mm)");
+    }
+    s += "\n";
+    s += "tracking error against the truth (rms / max):\n";
+    for (name, all, settled) in [
+        ("peg", &f.peg_error, &f.peg_error_settled),
+        ("hole", &f.hole_error, &f.hole_error_settled),
+    ] {
+        s += &format!(
+            "  {name:<4} {:.2} / {:.2} mm, {:.2} / {:.2} deg over {} frames; after {:.1} s: {:.2} / {:.2} mm\n",
+            all.rms_mm,
+            all.max_mm,
+            all.rms_deg,
+            all.max_deg,
+            all.frames,
+            f.settle_s,
+            settled.rms_mm,
+            settled.max_mm
+        );
+    }
+    s += &format!(
+        "peak forces: contact {:.1} N, wrist sensor {:.1} N, reflected to the master {:.1} N\n",
+        f.peak_contact_n, f.peak_wrist_n, f.peak_reflected_n
+    );
+    s += "loop timing (wall clock, us: mean / p99 / max, over budget):\n";
+    for (name, c) in [
+        ("teleop 1 kHz cycle", &f.teleop_cycle),
+        ("tracking cycle", &f.tracker_cycle),
+        ("rendering 3 cameras", &f.render),
+    ] {
+        s += &format!(
+            "  {name:<20} {:8.1} / {:8.1} / {:8.1}, {} of {} over {:.0}\n",
+            c.mean_us, c.p99_us, c.max_us, c.over_budget, c.count, c.budget_us
+        );
+    }
+    s += &format!(
+        "{} dispatches, {} CAN frames ({} missing)\n",
+        f.dispatches, f.can_frames, f.can_missing
+    );
+    s += &format!("state changes ({}):\n", changes.len());
+    for line in state_change_lines(changes).iter().take(16) {
+        s += &format!("  {line}\n");
+    }
+    if changes.len() > 16 {
+        s += &format!("  ... {} more in trace.jsonl\n", changes.len() - 16);
+    }
+    let finals: Vec<String> = f
+        .final_states
+        .iter()
+        .map(|(p, st)| format!("{p} {st}"))
+        .collect();
+    s += &format!("final states: {}\n", finals.join(", "));
+    if f.faults.is_empty() {
+        s += "faults: none\n";
+    } else {
+        s += &format!("faults ({}): {}\n", f.faults.len(), f.faults.join("; "));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cycle_stats_count_what_is_over_budget() {
+        let c = CycleStats::of(&[1.0, 2.0, 3.0, 10.0, f64::NAN], 2.5);
+        assert_eq!(c.count, 4);
+        assert_eq!(c.over_budget, 2);
+        assert_eq!(c.max_us, 10.0);
+        assert_eq!(c.median_us, 3.0);
+        assert!((c.mean_us - 4.0).abs() < 1e-12);
+        assert_eq!(CycleStats::of(&[], 1.0).count, 0);
+    }
+
+    #[test]
+    fn error_stats_are_rms_and_max() {
+        let e = ErrorStats::of([(3.0, 1.0), (4.0, 0.0)].into_iter());
+        assert_eq!(e.frames, 2);
+        assert!((e.rms_mm - 12.5f64.sqrt()).abs() < 1e-12);
+        assert_eq!(e.max_mm, 4.0);
+        assert_eq!(e.max_deg, 1.0);
+    }
+}
