@@ -73,7 +73,6 @@ pub fn reachable(m: &Machine) -> Vec<bool> {
                 Target::State(t) => Some(t),
                 Target::Stay => None,
             })
-            .collect::<Vec<_>>()
     };
     // Defaults rows apply from every state.
     if let Some(d) = m.defaults {

@@ -21,7 +21,9 @@ use crate::model::{
 };
 use crate::span::Span;
 use crate::syntax::ast::{self, BodyItem, Item, OptionLine, StateDecl};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
+use std::collections::hash_map::Entry;
+use std::hash::{Hash, Hasher};
 
 /// Past this many diagnostics, "did you mean" is no longer computed.
 const MAX_SUGGESTIONS: usize = 200;
@@ -57,17 +59,63 @@ pub fn lower(file: &ast::File, diags: &mut Vec<Diagnostic>) -> Option<Machine> {
     Some(machine)
 }
 
+/// A name as a lookup key: hashed and compared as [`fold`] would fold it,
+/// without building the folded string. Folding only touches ASCII bytes, so
+/// it can work byte by byte on UTF-8.
+#[derive(Clone, Copy, Debug)]
+struct Key<'a>(&'a str);
+
+fn fold_byte(b: u8) -> u8 {
+    if b == b'-' {
+        b'_'
+    } else {
+        b.to_ascii_lowercase()
+    }
+}
+
+impl PartialEq for Key<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.len() == other.0.len()
+            && self
+                .0
+                .bytes()
+                .zip(other.0.bytes())
+                .all(|(a, b)| fold_byte(a) == fold_byte(b))
+    }
+}
+
+impl Eq for Key<'_> {}
+
+impl Hash for Key<'_> {
+    fn hash<H: Hasher>(&self, h: &mut H) {
+        // Eight folded bytes at a time, each word mixed into every bit (a
+        // multiply only carries upwards; the shift brings the top back down),
+        // so whatever the hasher does with the result, names that differ
+        // in one late character still spread over the table.
+        let mut acc = self.0.len() as u64;
+        for chunk in self.0.as_bytes().chunks(8) {
+            let mut word = [0u8; 8];
+            for (w, &b) in word.iter_mut().zip(chunk) {
+                *w = fold_byte(b);
+            }
+            acc = (acc ^ u64::from_le_bytes(word)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+            acc ^= acc >> 29;
+        }
+        h.write_u64(acc);
+    }
+}
+
 #[derive(Default)]
 struct Lower<'a> {
     decls: Vec<&'a StateDecl>,
     parents: Vec<Option<StateId>>,
     depths: Vec<u32>,
     options: Vec<&'a OptionLine>,
-    by_key: HashMap<String, StateId>,
+    by_key: FxHashMap<Key<'a>, StateId>,
     events: Vec<Event>,
-    event_keys: HashMap<String, EventId>,
+    event_keys: FxHashMap<Key<'a>, EventId>,
     actions: Vec<Action>,
-    action_keys: HashMap<String, ActionId>,
+    action_keys: FxHashMap<Key<'a>, ActionId>,
     diags: Vec<Diagnostic>,
 }
 
@@ -80,6 +128,21 @@ struct OwnRows {
     entry: Option<Vec<ActionId>>,
     exit: Option<Vec<ActionId>>,
 }
+
+/// Per-state work space of [`Lower::own_rows`], kept to spare allocations.
+#[derive(Default)]
+struct RowScratch<'a> {
+    /// Where each event's surviving row was written, for the warning.
+    seen: FxHashMap<Key<'a>, Span>,
+    /// Index of each event's row in the rows so far; overridden rows are
+    /// dropped at the end (the later row wins).
+    slot: FxHashMap<EventId, usize>,
+    replaced: Vec<bool>,
+}
+
+const ENTRY: Key<'static> = Key("$entry");
+const EXIT: Key<'static> = Key("$exit");
+const OTHER: Key<'static> = Key("$other");
 
 impl<'a> Lower<'a> {
     fn collect_items(&mut self, items: &'a [Item], parent: Option<StateId>, depth: u32) {
@@ -111,55 +174,46 @@ impl<'a> Lower<'a> {
         self.register_states();
         let defaults = self.find_defaults();
         self.intern_names();
-        let own: Vec<OwnRows> = (0..self.decls.len())
-            .map(|i| self.own_rows(StateId(i as u32)))
+        let mut scratch = RowScratch::default();
+        let mut rows: Vec<OwnRows> = (0..self.decls.len())
+            .map(|i| self.own_rows(StateId(i as u32), &mut scratch))
             .collect();
-        let supers = self.resolve_superstates();
-        let (rows, other, entry, exit) = match inherit(&own, &supers, self.events.len()) {
-            Ok(t) => t,
-            Err(()) => {
-                let first = self.decls[0];
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::TooLarge,
-                        format!("the dialog's table would exceed {MAX_EFFECTIVE_ROWS} rows"),
-                        Label::new(first.name.span, "in this dialog"),
-                    )
-                    .with_note("superstate inheritance and `$other` copy rows into every state that uses them"),
-                );
-                let n = own.len();
-                (
-                    vec![Vec::new(); n],
-                    vec![None; n],
-                    vec![Vec::new(); n],
-                    vec![Vec::new(); n],
+        let mut supers = self.resolve_superstates();
+        if inherit(&mut rows, &supers, self.events.len()).is_err() {
+            let first = self.decls[0];
+            self.diags.push(
+                Diagnostic::new(
+                    Code::TooLarge,
+                    format!("the dialog's table would exceed {MAX_EFFECTIVE_ROWS} rows"),
+                    Label::new(first.name.span, "in this dialog"),
                 )
-            }
-        };
+                .with_note(
+                    "superstate inheritance and `$other` copy rows into every state that uses them",
+                ),
+            );
+            rows.iter_mut().for_each(|r| *r = OwnRows::default());
+        }
 
-        let mut states: Vec<State> = self
-            .decls
-            .iter()
+        let mut states: Vec<State> = rows
+            .into_iter()
             .enumerate()
-            .map(|(i, d)| State {
-                name: Name::new(&d.name.text),
-                span: d.header,
-                parent: self.parents[i],
-                children: Vec::new(),
-                superstates: supers[i].clone(),
-                depth: self.depths[i],
-                rows: Vec::new(),
-                other: None,
-                entry: Vec::new(),
-                exit: Vec::new(),
+            .map(|(i, r)| {
+                let d = self.decls[i];
+                State {
+                    name: Name::new(&d.name.text),
+                    span: d.header,
+                    parent: self.parents[i],
+                    children: Vec::new(),
+                    superstates: std::mem::take(&mut supers[i]),
+                    depth: self.depths[i],
+                    rows: r.rows,
+                    other: r.other,
+                    entry: r.entry.unwrap_or_default(),
+                    exit: r.exit.unwrap_or_default(),
+                }
             })
             .collect();
-        for (i, (((r, o), en), ex)) in rows.into_iter().zip(other).zip(entry).zip(exit).enumerate()
-        {
-            states[i].rows = r;
-            states[i].other = o;
-            states[i].entry = en;
-            states[i].exit = ex;
+        for i in 0..states.len() {
             if let Some(p) = self.parents[i] {
                 states[p.index()].children.push(StateId(i as u32));
             }
@@ -183,8 +237,10 @@ impl<'a> Lower<'a> {
 
     /// Map folded names to ids; report duplicates (across all levels).
     fn register_states(&mut self) {
-        for (i, d) in self.decls.iter().enumerate() {
-            let key = fold(&d.name.text);
+        self.by_key.reserve(self.decls.len());
+        for i in 0..self.decls.len() {
+            let d: &'a StateDecl = self.decls[i];
+            let key = Key(&d.name.text);
             if d.name.text.is_empty() {
                 continue;
             }
@@ -217,10 +273,10 @@ impl<'a> Lower<'a> {
         let name = option
             .as_ref()
             .map_or(DEFAULTS.to_string(), |(n, _)| n.clone());
-        let key = fold(&name);
+        let key = Key(&name);
         let mut found = None;
         for (i, d) in self.decls.iter().enumerate() {
-            if fold(&d.name.text) != key {
+            if Key(&d.name.text) != key {
                 continue;
             }
             if self.parents[i].is_some() {
@@ -246,25 +302,25 @@ impl<'a> Lower<'a> {
     }
 
     fn intern_names(&mut self) {
-        for d in &self.decls {
+        for i in 0..self.decls.len() {
+            let d: &'a StateDecl = self.decls[i];
             for row in d.rows() {
-                let key = fold(&row.event.text);
-                if !row.event.text.starts_with('$') && !self.event_keys.contains_key(&key) {
-                    self.event_keys
-                        .insert(key, EventId(self.events.len() as u32));
+                if !row.event.text.starts_with('$')
+                    && let Entry::Vacant(slot) = self.event_keys.entry(Key(&row.event.text))
+                {
+                    slot.insert(EventId(self.events.len() as u32));
                     self.events.push(Event {
                         name: Name::new(&row.event.text),
                         span: row.event.span,
                     });
                 }
                 for a in row.actions.iter().filter_map(|a| a.name.as_ref()) {
-                    let key = fold(&a.text);
-                    if !self.action_keys.contains_key(&key) {
-                        self.action_keys
-                            .insert(key.clone(), ActionId(self.actions.len() as u32));
+                    if let Entry::Vacant(slot) = self.action_keys.entry(Key(&a.text)) {
+                        slot.insert(ActionId(self.actions.len() as u32));
+                        let name = Name::new(&a.text);
                         self.actions.push(Action {
-                            name: Name::new(&a.text),
-                            builtin: Builtin::from_key(&key),
+                            builtin: Builtin::from_key(&name.key),
+                            name,
                             span: a.span,
                         });
                     }
@@ -306,24 +362,26 @@ impl<'a> Lower<'a> {
             .map(|(_, i)| StateId(i as u32))
     }
 
-    fn own_rows(&mut self, id: StateId) -> OwnRows {
-        let decl = self.decls[id.index()];
+    fn own_rows(&mut self, id: StateId, scratch: &mut RowScratch<'a>) -> OwnRows {
+        let decl: &'a StateDecl = self.decls[id.index()];
         let mut own = OwnRows::default();
-        // Where each event's surviving row was written, for the warning.
-        let mut seen: HashMap<String, Span> = HashMap::new();
-        // Index of each event's row in `own.rows`; overridden rows are dropped
-        // at the end (the later row wins).
-        let mut slot: HashMap<EventId, usize> = HashMap::new();
-        let mut replaced: Vec<bool> = Vec::new();
+        let RowScratch {
+            seen,
+            slot,
+            replaced,
+        } = scratch;
+        seen.clear();
+        slot.clear();
+        replaced.clear();
         for row in decl.rows() {
-            let key = fold(&row.event.text);
+            let key = Key(&row.event.text);
             let actions: Vec<ActionId> = row
                 .actions
                 .iter()
                 .filter_map(|a| a.name.as_ref())
-                .filter_map(|a| self.action_keys.get(&fold(&a.text)).copied())
+                .filter_map(|a| self.action_keys.get(&Key(&a.text)).copied())
                 .collect();
-            if let Some(prev) = seen.insert(key.clone(), row.span) {
+            if let Some(prev) = seen.insert(key, row.span) {
                 self.diags.push(
                     Diagnostic::new(
                         Code::DuplicateRow,
@@ -337,33 +395,30 @@ impl<'a> Lower<'a> {
                     .with_help("remove one of the rows"),
                 );
             }
-            match key.as_str() {
-                "$entry" | "$exit" => {
-                    if let Some(t) = &row.target {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::EntryExitNextState,
-                                format!("`{}` row with a next state", row.event.text),
-                                Label::new(t.span, "must be blank"),
-                            )
-                            .with_help(format!(
-                                "write `(--) {} ->` with no next state; entry and exit actions never change the state",
-                                row.event.text
-                            )),
-                        );
-                    }
-                    if key == "$entry" {
-                        own.entry = Some(actions);
-                    } else {
-                        own.exit = Some(actions);
-                    }
-                    continue;
+            if key == ENTRY || key == EXIT {
+                if let Some(t) = &row.target {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::EntryExitNextState,
+                            format!("`{}` row with a next state", row.event.text),
+                            Label::new(t.span, "must be blank"),
+                        )
+                        .with_help(format!(
+                            "write `(--) {} ->` with no next state; entry and exit actions never change the state",
+                            row.event.text
+                        )),
+                    );
                 }
-                _ => {}
+                if key == ENTRY {
+                    own.entry = Some(actions);
+                } else {
+                    own.exit = Some(actions);
+                }
+                continue;
             }
             let target = match &row.target {
                 None => Target::Stay,
-                Some(t) => match self.by_key.get(&fold(&t.text)) {
+                Some(t) => match self.by_key.get(&Key(&t.text)) {
                     Some(&s) => Target::State(s),
                     None => {
                         if !t.text.is_empty() && crate::syntax::is_valid_name(&t.text) {
@@ -374,7 +429,7 @@ impl<'a> Lower<'a> {
                     }
                 },
             };
-            if key == "$other" {
+            if key == OTHER {
                 own.other = Some(Row {
                     event: EventId::OTHER,
                     target,
@@ -384,7 +439,7 @@ impl<'a> Lower<'a> {
                 });
                 continue;
             }
-            if key.starts_with('$') {
+            if row.event.text.starts_with('$') {
                 continue; // an unknown special event, already reported
             }
             let Some(&event) = self.event_keys.get(&key) else {
@@ -410,18 +465,25 @@ impl<'a> Lower<'a> {
         own
     }
 
+    /// The span of the first `<Super>` of state `s` that names `p`.
+    fn super_span(&self, s: usize, p: StateId) -> Span {
+        self.decls[s]
+            .supers
+            .iter()
+            .find(|r| self.by_key.get(&Key(&r.text)) == Some(&p))
+            .map_or(Span::default(), |r| r.span)
+    }
+
     /// Resolve every `<Super>`; report undefined ones and loops. Edges that
     /// close a loop are dropped so inheritance stays well defined.
     fn resolve_superstates(&mut self) -> Vec<Vec<StateId>> {
         let mut supers: Vec<Vec<StateId>> = vec![Vec::new(); self.decls.len()];
-        let mut spans: HashMap<(StateId, StateId), Span> = HashMap::new();
         for (i, d) in self.decls.iter().enumerate() {
             for s in &d.supers {
-                match self.by_key.get(&fold(&s.text)) {
+                match self.by_key.get(&Key(&s.text)) {
                     Some(&p) => {
                         if !supers[i].contains(&p) {
                             supers[i].push(p);
-                            spans.insert((StateId(i as u32), p), s.span);
                         }
                     }
                     None => {
@@ -447,11 +509,13 @@ impl<'a> Lower<'a> {
         // Iterative depth-first search for back edges (chains may be long).
         let n = self.decls.len();
         let mut colour = vec![0u8; n]; // 0 new, 1 on the stack, 2 done
+        let mut stack: Vec<(usize, usize)> = Vec::new();
         for root in 0..n {
             if colour[root] != 0 {
                 continue;
             }
-            let mut stack: Vec<(usize, usize)> = vec![(root, 0)];
+            stack.clear();
+            stack.push((root, 0));
             colour[root] = 1;
             while let Some(&(s, next)) = stack.last() {
                 if next >= supers[s].len() {
@@ -476,8 +540,7 @@ impl<'a> Lower<'a> {
                             .map(|&(x, _)| self.decls[x].name.text.as_str())
                             .collect();
                         names.push(self.decls[p].name.text.as_str());
-                        let edge = (StateId(s as u32), StateId(p as u32));
-                        let span = spans.get(&edge).copied().unwrap_or_default();
+                        let span = self.super_span(s, StateId(p as u32));
                         let d = Diagnostic::new(
                             Code::SuperstateLoop,
                             format!("superstate loop: {}", names.join(" -> ")),
@@ -498,42 +561,43 @@ impl<'a> Lower<'a> {
     }
 }
 
-type Inherited = (
-    Vec<Vec<Row>>,
-    Vec<Option<Row>>,
-    Vec<Vec<ActionId>>,
-    Vec<Vec<ActionId>>,
-);
-
-/// Apply superstate inheritance to every state (the graph has no loops).
-fn inherit(own: &[OwnRows], supers: &[Vec<StateId>], events: usize) -> Result<Inherited, ()> {
-    let n = own.len();
+/// Apply superstate inheritance to every state, in place: `rows[s]` goes
+/// from the state's own rows to its effective ones (the graph has no
+/// loops). `Err` when the table grows past [`MAX_EFFECTIVE_ROWS`].
+fn inherit(rows: &mut [OwnRows], supers: &[Vec<StateId>], events: usize) -> Result<(), ()> {
+    let n = rows.len();
     let mut total = 0usize;
-    let mut done: Vec<Option<OwnRows>> = vec![None; n];
+    let mut done = vec![false; n];
+    // `mark[e] == s` when state `s` already has a row for event `e`.
+    let mut mark: Vec<u32> = vec![u32::MAX; events];
+    let mut stack = Vec::new();
     for root in 0..n {
         // Post-order over the superstate graph, iteratively.
-        let mut stack = vec![(root, false)];
+        stack.clear();
+        stack.push((root, false));
         while let Some((s, expanded)) = stack.pop() {
-            if done[s].is_some() {
+            if done[s] {
                 continue;
             }
             if !expanded {
                 stack.push((s, true));
                 for p in &supers[s] {
-                    if done[p.index()].is_none() {
+                    if !done[p.index()] {
                         stack.push((p.index(), false));
                     }
                 }
                 continue;
             }
-            let mut eff = own[s].clone();
+            let mut eff = std::mem::take(&mut rows[s]);
             let me = StateId(s as u32);
-            let mut have: std::collections::HashSet<EventId> =
-                eff.rows.iter().map(|r| r.event).collect();
+            for r in &eff.rows {
+                mark[r.event.index()] = s as u32;
+            }
             for &p in &supers[s] {
-                let Some(parent) = done[p.index()].as_ref() else {
+                if !done[p.index()] {
                     continue;
-                };
+                }
+                let parent = &rows[p.index()];
                 let redirect = |r: &Row| {
                     let mut r = r.clone();
                     if r.target == Target::State(p) {
@@ -542,7 +606,9 @@ fn inherit(own: &[OwnRows], supers: &[Vec<StateId>], events: usize) -> Result<In
                     r
                 };
                 for r in &parent.rows {
-                    if have.insert(r.event) {
+                    let m = &mut mark[r.event.index()];
+                    if *m != s as u32 {
+                        *m = s as u32;
                         eff.rows.push(redirect(r));
                     }
                 }
@@ -564,19 +630,9 @@ fn inherit(own: &[OwnRows], supers: &[Vec<StateId>], events: usize) -> Result<In
             if total > MAX_EFFECTIVE_ROWS {
                 return Err(());
             }
-            done[s] = Some(eff);
+            rows[s] = eff;
+            done[s] = true;
         }
     }
-    let mut rows = Vec::with_capacity(n);
-    let mut other = Vec::with_capacity(n);
-    let mut entry = Vec::with_capacity(n);
-    let mut exit = Vec::with_capacity(n);
-    for d in done {
-        let d = d.unwrap_or_default();
-        rows.push(d.rows);
-        other.push(d.other);
-        entry.push(d.entry.unwrap_or_default());
-        exit.push(d.exit.unwrap_or_default());
-    }
-    Ok((rows, other, entry, exit))
+    Ok(())
 }

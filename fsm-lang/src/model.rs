@@ -77,15 +77,13 @@ impl Name {
 
 /// Libero's name folding: case-insensitive, `-` equals `_`.
 pub fn fold(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c == '-' {
-                '_'
-            } else {
-                c.to_ascii_lowercase()
-            }
-        })
-        .collect()
+    // Byte-wise: only ASCII letters and `-` change.
+    let folded = name.to_ascii_lowercase();
+    if folded.contains('-') {
+        folded.replace('-', "_")
+    } else {
+        folded
+    }
 }
 
 /// One dialog, resolved.

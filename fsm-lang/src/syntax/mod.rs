@@ -79,9 +79,17 @@ pub fn parse_text(
         }
     };
     let file_pair = pairs.next()?;
-    let comments = collect_comments(text, file_pair.clone());
-    let mut b = Builder { diags };
+    let mut b = Builder {
+        text,
+        diags,
+        comments: Vec::new(),
+    };
     let items = b.items(file_pair.into_inner(), true);
+    let mut comments = b.comments;
+    // The walk meets comments in source order; make sure of it.
+    if !comments.is_sorted_by_key(|c| c.span.start) {
+        comments.sort_by_key(|c| c.span.start);
+    }
     Some(File {
         items,
         comments,
@@ -89,54 +97,28 @@ pub fn parse_text(
     })
 }
 
-/// The first `{` deeper than [`MAX_NESTING`], ignoring comments.
+/// The first `{` deeper than [`MAX_NESTING`], ignoring comments (from a
+/// `!` to the end of its line). One pass over the bytes: the characters that
+/// matter are ASCII.
 fn too_deep(text: &str) -> Option<usize> {
     let mut depth = 0usize;
-    for (line_start, line) in line_starts(text) {
-        let code = line.split('!').next().unwrap_or("");
-        for (i, c) in code.char_indices() {
-            match c {
-                '{' => {
-                    depth += 1;
-                    if depth > MAX_NESTING {
-                        return Some(line_start + i);
-                    }
+    let mut in_comment = false;
+    for (i, &c) in text.as_bytes().iter().enumerate() {
+        match c {
+            b'\n' => in_comment = false,
+            _ if in_comment => {}
+            b'!' => in_comment = true,
+            b'{' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some(i);
                 }
-                '}' => depth = depth.saturating_sub(1),
-                _ => {}
             }
+            b'}' => depth = depth.saturating_sub(1),
+            _ => {}
         }
     }
     None
-}
-
-fn line_starts(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    let mut start = 0;
-    text.split('\n').map(move |line| {
-        let s = start;
-        start += line.len() + 1;
-        (s, line)
-    })
-}
-
-fn collect_comments(text: &str, file: Pair<'_, Rule>) -> Vec<Comment> {
-    file.into_inner()
-        .flatten()
-        .filter(|p| p.as_rule() == Rule::COMMENT)
-        .map(|p| {
-            let span = span_of(&p);
-            let line_start = text[..span.start].rfind('\n').map_or(0, |i| i + 1);
-            let trailing = !text[line_start..span.start].trim().is_empty();
-            Comment {
-                text: p.as_str().trim_end_matches('\r').to_string(),
-                span: Span::new(
-                    span.start,
-                    span.start + p.as_str().trim_end_matches('\r').len(),
-                ),
-                trailing,
-            }
-        })
-        .collect()
 }
 
 fn span_of(p: &Pair<'_, Rule>) -> Span {
@@ -179,11 +161,14 @@ pub fn is_special_event(name: &str) -> bool {
     )
 }
 
-struct Builder<'d> {
+/// Walks the pairs once into the tree; comments are gathered on the way.
+struct Builder<'t, 'd> {
+    text: &'t str,
     diags: &'d mut Vec<Diagnostic>,
+    comments: Vec<Comment>,
 }
 
-impl Builder<'_> {
+impl Builder<'_, '_> {
     fn push(&mut self, d: Diagnostic) {
         self.diags.push(d);
     }
@@ -238,6 +223,29 @@ impl Builder<'_> {
         }
     }
 
+    /// A `comment` pair: keep it, noting whether code precedes it on its line.
+    fn comment(&mut self, p: &Pair<'_, Rule>) {
+        let start = p.as_span().start();
+        let line_start = self.text[..start].rfind('\n').map_or(0, |i| i + 1);
+        let trailing = !self.text[line_start..start].trim().is_empty();
+        let text = p.as_str().trim_end_matches('\r');
+        self.comments.push(Comment {
+            text: text.to_string(),
+            span: Span::new(start, start + text.len()),
+            trailing,
+        });
+    }
+
+    /// Every comment inside a pair the walk does not otherwise enter (rows
+    /// and actions that are only reported as strays).
+    fn comments_in(&mut self, p: &Pair<'_, Rule>) {
+        for c in p.clone().into_inner().flatten() {
+            if c.as_rule() == Rule::comment {
+                self.comment(&c);
+            }
+        }
+    }
+
     /// Items of the file (`top`) or of a block.
     fn items<'i>(&mut self, pairs: impl Iterator<Item = Pair<'i, Rule>>, top: bool) -> Vec<Item> {
         let mut items = Vec::new();
@@ -252,6 +260,7 @@ impl Builder<'_> {
                     Label::new(span_of(&p), "no `{` is open here"),
                 )),
                 Rule::stray_top | Rule::stray_block => self.stray(p, top),
+                Rule::comment => self.comment(&p),
                 _ => {}
             }
         }
@@ -260,6 +269,7 @@ impl Builder<'_> {
 
     fn stray_row(&mut self, p: Pair<'_, Rule>) {
         let span = span_of(&p);
+        self.comments_in(&p);
         let what = match p.into_inner().next().map(|i| i.as_rule()) {
             Some(Rule::action) => "an action line",
             _ => "a row",
@@ -315,18 +325,17 @@ impl Builder<'_> {
 
     fn state(&mut self, p: Pair<'_, Rule>) -> StateDecl {
         let mut inner = p.into_inner();
-        let header = inner.next();
-        let (name, header_span) = match header {
+        let (name, header_span) = match inner.next() {
             Some(h) => {
                 let span = span_of(&h);
-                let name = h.into_inner().next().map(|n| ident(&n));
-                (
-                    name.unwrap_or(Ident {
-                        text: String::new(),
-                        span,
-                    }),
-                    span,
-                )
+                // `Name`, blanks, `:`: a name holds no blank and no `:`.
+                let text = h.as_str();
+                let len = text.find([' ', '\t', ':']).unwrap_or(text.len());
+                let name = Ident {
+                    text: text[..len].to_string(),
+                    span: Span::new(span.start, span.start + len),
+                };
+                (name, span)
             }
             None => (
                 Ident {
@@ -386,6 +395,7 @@ impl Builder<'_> {
                     }
                 }
                 Rule::unmarked_row => {
+                    self.comments_in(&b);
                     let first = b.into_inner().next();
                     let at = first.as_ref().map_or(span, span_of);
                     self.push(
@@ -414,6 +424,7 @@ impl Builder<'_> {
                     }
                 }
                 Rule::stray_body => self.stray_body(b, &decl),
+                Rule::comment => self.comment(&b),
                 _ => {}
             }
         }
@@ -421,6 +432,7 @@ impl Builder<'_> {
     }
 
     fn stray_body(&mut self, p: Pair<'_, Rule>, decl: &StateDecl) {
+        self.comments_in(&p);
         let Some(tok) = p.into_inner().next() else {
             return;
         };
@@ -459,42 +471,41 @@ impl Builder<'_> {
 
     fn row(&mut self, p: Pair<'_, Rule>) -> Option<RowDecl> {
         let span = span_of(&p);
-        let mut marker = None;
+        // A row starts with its marker, `(--)` or `(nn)`: four ASCII bytes.
+        let marker_span = Span::new(span.start, (span.start + 4).min(span.end));
+        let marker = Ident {
+            text: self.text[marker_span.range()].to_string(),
+            span: marker_span,
+        };
         let mut event = None;
         let mut arrow = None;
         let mut target = None;
         let mut actions = Vec::new();
-        let mut end = span.start;
+        let mut end = marker_span.end;
         for part in p.into_inner() {
             match part.as_rule() {
-                Rule::marker => {
-                    end = span_of(&part).end;
-                    marker = Some(ident(&part));
-                }
                 Rule::event => {
-                    let id = part.into_inner().next().map(|n| ident(&n));
-                    if let Some(id) = id {
-                        end = id.span.end;
-                        self.check_event_name(&id);
-                        event = Some(id);
-                    }
+                    let id = ident(&part);
+                    end = id.span.end;
+                    self.check_event_name(&id);
+                    event = Some(id);
                 }
                 Rule::arrow => {
-                    end = span_of(&part).end;
-                    arrow = Some(span_of(&part));
+                    let a = span_of(&part);
+                    end = a.end;
+                    arrow = Some(a);
                 }
                 Rule::target => {
-                    if let Some(id) = part.into_inner().next().map(|n| ident(&n)) {
-                        end = id.span.end;
-                        self.check_name(&id, "state");
-                        target = Some(id);
-                    }
+                    let id = ident(&part);
+                    end = id.span.end;
+                    self.check_name(&id, "state");
+                    target = Some(id);
                 }
                 Rule::action => actions.push(self.action(part)),
+                Rule::comment => self.comment(&part),
                 _ => {}
             }
         }
-        let marker = marker?;
         let Some(event) = event else {
             self.push(
                 Diagnostic::new(
@@ -517,17 +528,18 @@ impl Builder<'_> {
     }
 
     fn action(&mut self, p: Pair<'_, Rule>) -> ActionDecl {
-        let mut plus = span_of(&p);
+        let start = p.as_span().start();
+        // An action starts with its `+`, one byte.
+        let plus = Span::new(start, start + 1);
         let mut name = None;
         for part in p.into_inner() {
             match part.as_rule() {
-                Rule::plus => plus = span_of(&part),
                 Rule::action_name => {
-                    if let Some(id) = part.into_inner().next().map(|n| ident(&n)) {
-                        self.check_name(&id, "action");
-                        name = Some(id);
-                    }
+                    let id = ident(&part);
+                    self.check_name(&id, "action");
+                    name = Some(id);
                 }
+                Rule::comment => self.comment(&part),
                 _ => {}
             }
         }
@@ -535,18 +547,20 @@ impl Builder<'_> {
     }
 
     fn block(&mut self, p: Pair<'_, Rule>) -> Block {
-        let mut inner = p.into_inner().peekable();
+        let mut inner = p.into_inner();
         let open = inner.next().map_or(Span::default(), |o| span_of(&o));
         let mut close = None;
-        let mut rest = Vec::new();
-        for part in inner {
-            if part.as_rule() == Rule::close {
-                close = Some(span_of(&part));
-            } else {
-                rest.push(part);
-            }
-        }
-        let items = self.items(rest.into_iter(), false);
+        // Everything after `{` is an item (or a comment) but the final `}`.
+        let items = self.items(
+            inner.filter(|part| {
+                let is_close = part.as_rule() == Rule::close;
+                if is_close {
+                    close = Some(span_of(part));
+                }
+                !is_close
+            }),
+            false,
+        );
         if close.is_none() {
             self.push(
                 Diagnostic::new(
