@@ -244,9 +244,9 @@ impl<'a> Lower<'a> {
             if d.name.text.is_empty() {
                 continue;
             }
-            match self.by_key.get(&key) {
-                Some(&first) => {
-                    let f = self.decls[first.index()];
+            match self.by_key.entry(key) {
+                Entry::Occupied(first) => {
+                    let f = self.decls[first.get().index()];
                     self.diags.push(
                         Diagnostic::new(
                             Code::DuplicateState,
@@ -257,8 +257,8 @@ impl<'a> Lower<'a> {
                         .with_note("state names are unique across the whole file, at every nesting level, ignoring case and `-`/`_`"),
                     );
                 }
-                None => {
-                    self.by_key.insert(key, StateId(i as u32));
+                Entry::Vacant(slot) => {
+                    slot.insert(StateId(i as u32));
                 }
             }
         }

@@ -484,6 +484,23 @@ impl Builder<'_, '_> {
         let mut end = marker_span.end;
         for part in p.into_inner() {
             match part.as_rule() {
+                Rule::row_line => {
+                    let [e, a, t] = row_line_spans(&part);
+                    let id = Ident {
+                        text: self.text[e.range()].to_string(),
+                        span: e,
+                    };
+                    self.check_event_name(&id);
+                    event = Some(id);
+                    arrow = Some(a);
+                    let id = Ident {
+                        text: self.text[t.range()].to_string(),
+                        span: t,
+                    };
+                    self.check_name(&id, "state");
+                    end = t.end;
+                    target = Some(id);
+                }
                 Rule::event => {
                     let id = ident(&part);
                     end = id.span.end;
@@ -573,6 +590,24 @@ impl Builder<'_, '_> {
         }
         Block { open, close, items }
     }
+}
+
+/// Event, arrow and next state of a `row_line` pair: after the 4-byte
+/// marker, the three blank-separated words.
+fn row_line_spans(p: &Pair<'_, Rule>) -> [Span; 3] {
+    let start = p.as_span().start();
+    let text = p.as_str();
+    let mut spans = [Span::default(); 3];
+    let mut found = 0;
+    let mut at = start + 4;
+    for word in text.get(4..).unwrap_or("").split([' ', '\t']) {
+        if !word.is_empty() && found < 3 {
+            spans[found] = Span::new(at, at + word.len());
+            found += 1;
+        }
+        at += word.len() + 1;
+    }
+    spans
 }
 
 fn option(p: &Pair<'_, Rule>) -> OptionLine {
