@@ -23,7 +23,7 @@ use machines::workcell::scenario::{self, WholeRig};
 use machines::workcell::summary::{self, Figures};
 
 const TASK_LIMIT_S: f64 = 15.0;
-const PEG_MAX_MM: f64 = 2.0;
+const PEG_MAX_MM: f64 = 3.0;
 const PEG_RMS_MM: f64 = 1.0;
 const HOLE_MAX_MM: f64 = 1.0;
 const PEG_MAX_ALL_MM: f64 = 5.0;

@@ -273,6 +273,12 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
         cell.cameras.iter().map(|v| v.camera).collect(),
         TrackerConfig {
             frame_interval: camera_period,
+            // The operator's ballistic reach accelerates the peg at several
+            // m/s^2: the filter must allow for it or the gate loses the peg.
+            process_noise: tracking::kalman::ProcessNoise {
+                translation: 3.0,
+                ..tracking::kalman::ProcessNoise::default()
+            },
             seed: rig.seed,
             ..TrackerConfig::default()
         },
