@@ -70,6 +70,7 @@ mod ours {
         m
     }
 
+    #[inline(never)]
     pub fn run_flat(m: &mut flat::Machine<Counters>, events: &[bool]) -> u64 {
         for &next in events {
             let e = if next {
@@ -88,6 +89,7 @@ mod ours {
         m
     }
 
+    #[inline(never)]
     pub fn run_nested(m: &mut nested::Machine<Counters>, events: &[bool]) -> u64 {
         for &next in events {
             let e = if next {
@@ -104,11 +106,28 @@ mod ours {
 mod with_statig {
     pub mod flat {
         use super::super::Counters;
+        use criterion::black_box;
         use statig::prelude::*;
 
         pub enum Event {
             Next,
             Ping,
+        }
+
+        pub type Machine = statig::blocking::StateMachine<Counters>;
+
+        pub fn machine() -> Machine {
+            let mut m = Counters::default().state_machine();
+            m.init();
+            m
+        }
+
+        #[inline(never)]
+        pub fn run(m: &mut Machine, events: &[bool]) -> u64 {
+            for &n in events {
+                m.handle(&black_box(if n { Event::Next } else { Event::Ping }));
+            }
+            m.inner().total()
         }
 
         #[state_machine(initial = "State::a()")]
@@ -149,7 +168,24 @@ mod with_statig {
     }
 
     pub mod nested {
+        use criterion::black_box;
         use statig::prelude::*;
+
+        pub type Machine = statig::blocking::StateMachine<Hsm>;
+
+        pub fn machine() -> Machine {
+            let mut m = Hsm::default().state_machine();
+            m.init();
+            m
+        }
+
+        #[inline(never)]
+        pub fn run(m: &mut Machine, events: &[bool]) -> u64 {
+            for &n in events {
+                m.handle(&black_box(if n { Event::Next } else { Event::Tick }));
+            }
+            m.inner().0.total()
+        }
 
         /// statig implements its machine on the shared-storage type; a second
         /// machine needs a second type.
@@ -237,6 +273,7 @@ mod with_statig {
 
 mod with_smlang {
     pub mod flat {
+        use criterion::black_box;
         use smlang::statemachine;
 
         statemachine! {
@@ -252,6 +289,18 @@ mod with_smlang {
         #[derive(Default)]
         pub struct Context(pub super::super::Counters);
 
+        pub fn machine() -> StateMachine<Context> {
+            StateMachine::new(Context::default())
+        }
+
+        #[inline(never)]
+        pub fn run(m: &mut StateMachine<Context>, events: &[bool]) -> u64 {
+            for &n in events {
+                let _ = m.process_event(black_box(if n { Events::Next } else { Events::Ping }));
+            }
+            m.context().0.total()
+        }
+
         impl StateMachineContext for Context {
             fn count(&mut self) -> Result<(), ()> {
                 self.0.count += 1;
@@ -261,6 +310,7 @@ mod with_smlang {
     }
 
     pub mod nested {
+        use criterion::black_box;
         use smlang::statemachine;
 
         statemachine! {
@@ -271,6 +321,18 @@ mod with_smlang {
                 R2 + Next / cross = L1,
                 _ + Tick / count,
             }
+        }
+
+        pub fn machine() -> StateMachine<Context> {
+            StateMachine::new(Context::default())
+        }
+
+        #[inline(never)]
+        pub fn run(m: &mut StateMachine<Context>, events: &[bool]) -> u64 {
+            for &n in events {
+                let _ = m.process_event(black_box(if n { Events::Next } else { Events::Tick }));
+            }
+            m.context().0.total()
         }
 
         /// Starts as the others do after entering Top, Left and L1.
@@ -302,50 +364,17 @@ mod with_smlang {
 }
 
 fn bench(c: &mut Criterion) {
-    use statig::blocking::IntoStateMachineExt as _;
+    use with_smlang as ml;
+    use with_statig as sg;
     let events = events();
 
     // Same work everywhere: check the counters agree before timing.
-    let ours_flat = ours::run_flat(&mut ours::flat_machine(), &events);
-    let mut sf = Counters::default().state_machine();
-    for &n in &events {
-        sf.handle(&if n {
-            with_statig::flat::Event::Next
-        } else {
-            with_statig::flat::Event::Ping
-        });
-    }
-    let statig_flat = sf.inner().total();
-    let mut mf = with_smlang::flat::StateMachine::new(with_smlang::flat::Context::default());
-    for &n in &events {
-        let _ = mf.process_event(if n {
-            with_smlang::flat::Events::Next
-        } else {
-            with_smlang::flat::Events::Ping
-        });
-    }
-    assert_eq!(ours_flat, statig_flat);
-    assert_eq!(ours_flat, mf.context().0.total());
-
-    let ours_nested = ours::run_nested(&mut ours::nested_machine(), &events);
-    let mut sn = with_statig::nested::Hsm::default().state_machine();
-    for &n in &events {
-        sn.handle(&if n {
-            with_statig::nested::Event::Next
-        } else {
-            with_statig::nested::Event::Tick
-        });
-    }
-    let mut mn = with_smlang::nested::StateMachine::new(with_smlang::nested::Context::default());
-    for &n in &events {
-        let _ = mn.process_event(if n {
-            with_smlang::nested::Events::Next
-        } else {
-            with_smlang::nested::Events::Tick
-        });
-    }
-    assert_eq!(ours_nested, sn.inner().0.total());
-    assert_eq!(ours_nested, mn.context().0.total());
+    let flat = ours::run_flat(&mut ours::flat_machine(), &events);
+    assert_eq!(flat, sg::flat::run(&mut sg::flat::machine(), &events));
+    assert_eq!(flat, ml::flat::run(&mut ml::flat::machine(), &events));
+    let nested = ours::run_nested(&mut ours::nested_machine(), &events);
+    assert_eq!(nested, sg::nested::run(&mut sg::nested::machine(), &events));
+    assert_eq!(nested, ml::nested::run(&mut ml::nested::machine(), &events));
 
     let mut g = c.benchmark_group("flat");
     g.throughput(Throughput::Elements(BATCH as u64));
@@ -358,37 +387,15 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("statig", |b| {
         b.iter_batched_ref(
-            || {
-                let mut m = Counters::default().state_machine();
-                m.init();
-                m
-            },
-            |m| {
-                for &n in &events {
-                    m.handle(&black_box(if n {
-                        with_statig::flat::Event::Next
-                    } else {
-                        with_statig::flat::Event::Ping
-                    }));
-                }
-                m.inner().total()
-            },
+            sg::flat::machine,
+            |m| sg::flat::run(m, &events),
             BatchSize::SmallInput,
         )
     });
     g.bench_function("smlang", |b| {
         b.iter_batched_ref(
-            || with_smlang::flat::StateMachine::new(with_smlang::flat::Context::default()),
-            |m| {
-                for &n in &events {
-                    let _ = m.process_event(black_box(if n {
-                        with_smlang::flat::Events::Next
-                    } else {
-                        with_smlang::flat::Events::Ping
-                    }));
-                }
-                m.context().0.total()
-            },
+            ml::flat::machine,
+            |m| ml::flat::run(m, &events),
             BatchSize::SmallInput,
         )
     });
@@ -405,37 +412,15 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("statig", |b| {
         b.iter_batched_ref(
-            || {
-                let mut m = with_statig::nested::Hsm::default().state_machine();
-                m.init();
-                m
-            },
-            |m| {
-                for &n in &events {
-                    m.handle(&black_box(if n {
-                        with_statig::nested::Event::Next
-                    } else {
-                        with_statig::nested::Event::Tick
-                    }));
-                }
-                m.inner().0.total()
-            },
+            sg::nested::machine,
+            |m| sg::nested::run(m, &events),
             BatchSize::SmallInput,
         )
     });
     g.bench_function("smlang", |b| {
         b.iter_batched_ref(
-            || with_smlang::nested::StateMachine::new(with_smlang::nested::Context::default()),
-            |m| {
-                for &n in &events {
-                    let _ = m.process_event(black_box(if n {
-                        with_smlang::nested::Events::Next
-                    } else {
-                        with_smlang::nested::Events::Tick
-                    }));
-                }
-                m.context().0.total()
-            },
+            ml::nested::machine,
+            |m| ml::nested::run(m, &events),
             BatchSize::SmallInput,
         )
     });

@@ -8,8 +8,20 @@
 //! - `Machine<A>`, whose private methods are: one per distinct transition
 //!   (`t0`, `t1`, ... straight-line action calls, then the precomputed exit and
 //!   entry calls), one per state with `$entry` / `$exit` actions (`en_*`,
-//!   `ex_*`), `step` (a `match` from (leaf, event) to a transition), and `run`
-//!   (the chain of next and exception events, the runaway bound, the trace).
+//!   `ex_*`), `step` (a `match` from (leaf, event) to a transition), `one`
+//!   (a step and its trace record), `finish` (done, or on to `chain`: the
+//!   next and exception events, the runaway bound) and `before` (starting,
+//!   or refusing events once terminated);
+//! - `Run`, one step's bookkeeping (first exception, first error, where
+//!   `Dialog-Return` goes, the leaf `Dialog-Call` pushes): a local of
+//!   `dispatch` handed down to every method, not a field of the machine.
+//!
+//! The fast path: `dispatch` inlines its first step. As the bookkeeping is a
+//! local and `Ctx` too, when the actions raised nothing, set no next event and
+//! did not fail, the compiler sees every check of them fold, and a transition
+//! is the action calls and one write of the state; `chain` and `travel` (the
+//! `Dialog-Return` walk) are out of line, and `terminated` is a constant
+//! `false` in dialogs without `Terminate-The-Program`.
 //!
 //! Every path into the runtime is absolute (`::runtime::machine`), so the module
 //! can be expanded anywhere.
@@ -419,32 +431,32 @@ impl Gen<'_> {
                         .expect("user actions have methods");
                     quote! {
                         let done = self.actions.#method(ctx);
-                        if self.after(done, ctx) {
+                        if self.after(done, ctx, r) {
                             #stop
                         }
                     }
                 }
                 Some(Builtin::DialogCall) => quote! {
                     if self.depth >= #depth {
-                        self.err.get_or_insert(#overflow);
+                        r.err.get_or_insert(#overflow);
                         #stop
                     }
-                    self.stack[self.depth] = self.call_leaf;
+                    self.stack[self.depth] = r.call_leaf;
                     self.depth += 1;
                 },
                 Some(Builtin::DialogReturn) => match &self.return_event {
                     Some(ret) => quote! {
                         if self.depth == 0 {
-                            self.err.get_or_insert(#UNDERFLOW);
+                            r.err.get_or_insert(#UNDERFLOW);
                             #stop
                         }
                         self.depth -= 1;
-                        self.ret = Some(self.stack[self.depth]);
-                        self.exc.get_or_insert(Event::#ret);
+                        r.ret = Some(self.stack[self.depth]);
+                        r.exc.get_or_insert(Event::#ret);
                         #stop
                     },
                     None => quote! {
-                        self.err.get_or_insert(#NO_RETURN);
+                        r.err.get_or_insert(#NO_RETURN);
                         #stop
                     },
                 },
@@ -485,7 +497,7 @@ impl Gen<'_> {
                 }
                 let body = self.action_list(list, &stop);
                 out.extend(quote! {
-                    fn #name<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, t: &mut T) {
+                    #[inline] fn #name<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) {
                         #body
                     }
                 });
@@ -499,9 +511,9 @@ impl Gen<'_> {
         let entries = goto.entries.iter().map(|&s| self.entry_fn(s));
         let leaf = self.state(goto.leaf);
         quote! {
-            #( self.#exits(ctx, t); )*
+            #( self.#exits(ctx, r, t); )*
             self.state = State::#leaf;
-            #( self.#entries(ctx, t); )*
+            #( self.#entries(ctx, r, t); )*
             true
         }
     }
@@ -520,7 +532,7 @@ impl Gen<'_> {
                 Some(goto) => self.goto_code(goto),
             };
             quote! {
-                #[inline] fn #name<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, t: &mut T) -> bool {
+                #[inline] fn #name<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> bool {
                     #actions
                     #tail
                 }
@@ -545,7 +557,7 @@ impl Gen<'_> {
                     let inner = l.arms.iter().map(|(events, tr)| {
                         let events = events.iter().map(|&e| &self.ids.events[e.index()]);
                         let tr = format_ident!("t{}", *tr);
-                        quote!( #( Event::#events )|* => Some(self.#tr(ctx, t)), )
+                        quote!( #( Event::#events )|* => Some(self.#tr(ctx, r, t)), )
                     });
                     quote! {
                         State::#leaf => match event {
@@ -562,7 +574,7 @@ impl Gen<'_> {
             }
         };
         quote! {
-            #[inline] fn step<T: #rt_trace>(&mut self, event: Event, ctx: &mut Ctx<'_, A>, t: &mut T) -> Option<bool> {
+            #[inline(always)] fn step<T: #rt_trace>(&mut self, event: Event, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> Option<bool> {
                 #body
             }
         }
@@ -578,8 +590,8 @@ impl Gen<'_> {
             .filter(|&&s| !self.m.state(s).entry.is_empty())
             .map(|&s| self.entry_fn(s));
         quote! {
-            fn init<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, t: &mut T) {
-                #( self.#entries(ctx, t); )*
+            fn init<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) {
+                #( self.#entries(ctx, r, t); )*
             }
         }
     }
@@ -594,7 +606,7 @@ impl Gen<'_> {
         let rt_trace = self.trace_path();
         if !self.uses_return {
             return quote! {
-                #[inline] fn returns<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, t: &mut T) -> bool {
+                #[inline(always)] fn returns<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> bool {
                     false
                 }
             };
@@ -607,7 +619,7 @@ impl Gen<'_> {
                 .map(|s| {
                     let v = self.state(s);
                     let f = f(s);
-                    quote!(State::#v => self.#f(ctx, t),)
+                    quote!(State::#v => self.#f(ctx, r, t),)
                 })
                 .collect::<Vec<_>>()
         };
@@ -648,9 +660,13 @@ impl Gen<'_> {
             }
         };
         quote! {
-            #[inline] fn returns<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, t: &mut T) -> bool {
+            /// The check inline, the walk out of line: most steps return nowhere.
+            #[inline(always)] fn returns<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> bool {
+                r.ret.is_some() && self.travel(ctx, r, t)
+            }
+            #[inline(never)] fn travel<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> bool {
                 let mut moved = false;
-                while let Some(to) = self.ret.take() {
+                while let Some(to) = r.ret.take() {
                     #travel
                     moved = true;
                 }
@@ -666,11 +682,11 @@ impl Gen<'_> {
     fn after_fn(&self) -> TokenStream {
         let rt = &self.rt;
         let failed = match &self.exception {
-            Some(exc) => quote!(self.exc.get_or_insert(Event::#exc);),
-            None => quote!(self.err.get_or_insert(e.message);),
+            Some(exc) => quote!(r.exc.get_or_insert(Event::#exc);),
+            None => quote!(r.err.get_or_insert(e.message);),
         };
         quote! {
-            #[inline] fn after(&mut self, done: #rt::ActionResult, ctx: &mut Ctx<'_, A>) -> bool {
+            #[inline(always)] fn after(&mut self, done: #rt::ActionResult, ctx: &mut Ctx<'_, A>, r: &mut Run) -> bool {
                 let raised = ctx.take_raised();
                 if let Err(e) = done {
                     #failed
@@ -678,7 +694,7 @@ impl Gen<'_> {
                 }
                 match raised {
                     Some(e) => {
-                        self.exc.get_or_insert(e);
+                        r.exc.get_or_insert(e);
                         true
                     }
                     None => false,
@@ -696,12 +712,10 @@ impl Gen<'_> {
         let (stack_fields, stack_init, stack_api) = if self.uses_stack {
             (
                 quote! {
-                    call_leaf: State,
                     depth: usize,
                     stack: [State; #depth],
                 },
                 quote! {
-                    call_leaf: State::INITIAL,
                     depth: 0,
                     stack: [State::INITIAL; #depth],
                 },
@@ -715,20 +729,33 @@ impl Gen<'_> {
         } else {
             (quote! {}, quote! {}, quote! {})
         };
-        let (ret_field, ret_init, ret_reset) = if self.uses_return {
+        let (ret_field, ret_init) = if self.uses_return {
             (
-                quote!(ret: Option<State>,),
+                quote! {
+                    /// Where `Dialog-Return` goes once the step's actions are done.
+                    ret: Option<State>,
+                },
                 quote!(ret: None,),
-                quote!(self.ret = None;),
             )
         } else {
-            (quote! {}, quote! {}, quote! {})
+            (quote! {}, quote! {})
         };
-        let call_leaf_reset = if self.uses_stack {
-            quote!(self.call_leaf = from;)
+        let (call_leaf_field, call_leaf_init) = if self.uses_stack {
+            (
+                quote! {
+                    /// The leaf active when the step began, which `Dialog-Call` pushes.
+                    call_leaf: State,
+                },
+                quote!(call_leaf: from,),
+            )
         } else {
-            quote! {}
+            (quote! {}, quote! {})
         };
+        let can_terminate = self
+            .m
+            .actions
+            .iter()
+            .any(|a| a.builtin == Some(Builtin::TerminateTheProgram));
         let exception = match &self.exception {
             Some(e) => quote!(Some(Event::#e)),
             None => quote!(None),
@@ -742,6 +769,34 @@ impl Gen<'_> {
         quote! {
             type Ctx<'a, A> = #rt::Ctx<'a, Event, <A as Actions>::Payload>;
 
+            /// One step's bookkeeping. A local of `dispatch`, not a field of
+            /// the machine, so that the compiler sees it untouched when no
+            /// action raised anything and drops it from the common path.
+            struct Run {
+                /// The first exception raised in the step.
+                exc: Option<Event>,
+                /// The first error of the step.
+                err: Option<&'static str>,
+                #ret_field
+                #call_leaf_field
+            }
+
+            impl Run {
+                #[inline(always)]
+                fn new(from: State) -> Run {
+                    Run {
+                        exc: None,
+                        err: None,
+                        #ret_init
+                        #call_leaf_init
+                    }
+                }
+            }
+
+            /// False when the dialog never runs `Terminate-The-Program`: the
+            /// checks of `terminated` then fold away.
+            const CAN_TERMINATE: bool = #can_terminate;
+
             /// The dialog's machine: owns the actions value, dispatches events
             /// with a generated `match`, allocates nothing.
             pub struct Machine<A: Actions> {
@@ -749,11 +804,6 @@ impl Gen<'_> {
                 state: State,
                 started: bool,
                 terminated: bool,
-                /// The first exception raised in the current dispatch.
-                exc: Option<Event>,
-                /// The first error of the current dispatch.
-                err: Option<&'static str>,
-                #ret_field
                 #stack_fields
             }
 
@@ -765,9 +815,6 @@ impl Gen<'_> {
                         state: State::INITIAL,
                         started: false,
                         terminated: false,
-                        exc: None,
-                        err: None,
-                        #ret_init
                         #stack_init
                     }
                 }
@@ -793,35 +840,37 @@ impl Gen<'_> {
                 #init
                 #ret
 
-                /// Dispatch one event (`None`: the start) and report its step.
-                #[inline] fn one<T: #rt_trace>(&mut self, event: Option<Event>, ctx: &mut Ctx<'_, A>, t: &mut T) -> #rt::Outcome {
-                    let from = self.state;
-                    self.exc = None;
-                    self.err = None;
-                    #ret_reset
-                    #call_leaf_reset
-                    let Some(e) = event else {
-                        self.init(ctx, t);
-                        self.returns(ctx, t);
-                        let step = #rt::Step {
-                            event: None,
-                            from: None,
-                            to: self.state.name(),
-                            outcome: #rt::Outcome::Init,
-                        };
-                        t.start_step(&step, self.exc.map(Event::name), self.err);
-                        return #rt::Outcome::Init;
+                /// The start: the initial `$entry` lists, reported as the
+                /// `init` step.
+                #[inline] fn init_step<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> #rt::Outcome {
+                    *r = Run::new(self.state);
+                    self.init(ctx, r, t);
+                    self.returns(ctx, r, t);
+                    let step = #rt::Step {
+                        event: None,
+                        from: None,
+                        to: self.state.name(),
+                        outcome: #rt::Outcome::Init,
                     };
+                    t.start_step(&step, r.exc.map(Event::name), r.err);
+                    #rt::Outcome::Init
+                }
+
+                /// Dispatch one event and report its step. Inlined into
+                /// `dispatch` (the common, unchained case) and into `chain`.
+                #[inline(always)] fn one<T: #rt_trace>(&mut self, e: Event, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> #rt::Outcome {
+                    let from = self.state;
+                    *r = Run::new(from);
                     ctx.begin(e);
-                    let outcome = match self.step(e, ctx, t) {
+                    let outcome = match self.step(e, ctx, r, t) {
                         None => #rt::Outcome::Unhandled,
                         Some(moved) => {
-                            let returned = self.returns(ctx, t);
-                            if let Some(message) = self.err {
+                            let returned = self.returns(ctx, r, t);
+                            if let Some(message) = r.err {
                                 #rt::Outcome::Error { message }
-                            } else if self.terminated {
+                            } else if CAN_TERMINATE && self.terminated {
                                 #rt::Outcome::Terminated
-                            } else if let Some(raised) = self.exc {
+                            } else if let Some(raised) = r.exc {
                                 #rt::Outcome::Exception { raised: raised.name() }
                             } else if moved || returned {
                                 #rt::Outcome::Transition
@@ -839,23 +888,33 @@ impl Gen<'_> {
                     outcome
                 }
 
-                /// One event (`None`: the start), then every next and
-                /// exception event it chains, up to the runaway bound.
-                #[inline] fn run<T: #rt_trace>(&mut self, first: Option<Event>, ctx: &mut Ctx<'_, A>, t: &mut T) -> #rt::Dispatched {
-                    let outcome = self.one(first, ctx, t);
-                    let mut result = #rt::Dispatched {
+                /// After the first step (`outcome`): done when it chained no
+                /// next or exception event, else `chain` runs the rest.
+                #[inline(always)] fn finish<T: #rt_trace>(&mut self, outcome: #rt::Outcome, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> #rt::Dispatched {
+                    let result = #rt::Dispatched {
                         outcome,
                         reply: None,
                         steps: 1,
-                        error: self.err,
+                        error: r.err,
                     };
+                    if r.err.is_some() || (CAN_TERMINATE && self.terminated) || (r.exc.is_none() && ctx.next().is_none()) {
+                        return #rt::Dispatched { reply: ctx.replied(), ..result };
+                    }
+                    self.chain(result, ctx, r, t)
+                }
+
+                /// Every next and exception event the first step chained, up
+                /// to the runaway bound.
+                #[cold]
+                #[inline(never)]
+                fn chain<T: #rt_trace>(&mut self, mut result: #rt::Dispatched, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> #rt::Dispatched {
                     let mut count = 1;
                     loop {
                         let next = ctx.take_next();
-                        if self.err.is_some() || self.terminated {
+                        if r.err.is_some() || self.terminated {
                             break;
                         }
-                        let Some(e) = self.exc.or(next) else {
+                        let Some(e) = r.exc.or(next) else {
                             break;
                         };
                         if count >= #limit {
@@ -869,14 +928,41 @@ impl Gen<'_> {
                             break;
                         }
                         count += 1;
-                        self.one(Some(e), ctx, t);
+                        self.one(e, ctx, r, t);
                         result.steps += 1;
-                        if let Some(message) = self.err {
+                        if let Some(message) = r.err {
                             result.error.get_or_insert(message);
                         }
                     }
                     result.reply = ctx.replied();
                     result
+                }
+
+                /// What `dispatch` does first on a machine not started or
+                /// terminated: start it, or refuse the event. Inlined, not
+                /// cold: a call in the caller's event loop would keep the
+                /// compiler from holding the state in a register.
+                #[inline]
+                fn before<T: #rt_trace>(&mut self, event: Event, payload: &A::Payload, trace: &mut T) -> Option<#rt::Dispatched> {
+                    if !self.started {
+                        #rt::StateMachine::start(self, payload, trace);
+                    }
+                    if !self.terminated {
+                        return None;
+                    }
+                    let message = "the machine has terminated";
+                    trace.step(&#rt::Step {
+                        event: Some(event.name()),
+                        from: Some(self.state.name()),
+                        to: self.state.name(),
+                        outcome: #rt::Outcome::Error { message },
+                    });
+                    Some(#rt::Dispatched {
+                        outcome: #rt::Outcome::Error { message },
+                        reply: None,
+                        steps: 0,
+                        error: Some(message),
+                    })
                 }
 
             }
@@ -887,7 +973,7 @@ impl Gen<'_> {
                 type Payload = A::Payload;
                 const NAME: &'static str = NAME;
 
-                fn start<T: #rt_trace>(&mut self, payload: &A::Payload, trace: &mut T) -> #rt::Dispatched {
+                #[inline] fn start<T: #rt_trace>(&mut self, payload: &A::Payload, trace: &mut T) -> #rt::Dispatched {
                     if self.started {
                         return #rt::Dispatched {
                             outcome: #rt::Outcome::Init,
@@ -898,30 +984,22 @@ impl Gen<'_> {
                     }
                     self.started = true;
                     let mut ctx = #rt::Ctx::new(None, payload);
-                    self.run(None, &mut ctx, trace)
+                    let mut r = Run::new(self.state);
+                    let outcome = self.init_step(&mut ctx, &mut r, trace);
+                    self.finish(outcome, &mut ctx, &mut r, trace)
                 }
 
                 #[inline] fn dispatch<T: #rt_trace>(&mut self, event: Event, payload: &A::Payload, trace: &mut T) -> #rt::Dispatched {
-                    if !self.started {
-                        self.start(payload, trace);
-                    }
-                    if self.terminated {
-                        let message = "the machine has terminated";
-                        trace.step(&#rt::Step {
-                            event: Some(event.name()),
-                            from: Some(self.state.name()),
-                            to: self.state.name(),
-                            outcome: #rt::Outcome::Error { message },
-                        });
-                        return #rt::Dispatched {
-                            outcome: #rt::Outcome::Error { message },
-                            reply: None,
-                            steps: 0,
-                            error: Some(message),
-                        };
+                    // No let-chains: the expansion may land in an older edition.
+                    if !self.started || (CAN_TERMINATE && self.terminated) {
+                        if let Some(refused) = self.before(event, payload, trace) {
+                            return refused;
+                        }
                     }
                     let mut ctx = #rt::Ctx::new(Some(event), payload);
-                    self.run(Some(event), &mut ctx, trace)
+                    let mut r = Run::new(self.state);
+                    let outcome = self.one(event, &mut ctx, &mut r, trace);
+                    self.finish(outcome, &mut ctx, &mut r, trace)
                 }
 
                 fn state(&self) -> State {

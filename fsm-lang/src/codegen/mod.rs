@@ -57,6 +57,9 @@
 //! Nothing is allocated, nothing is looked up, there is no `dyn` and no lock;
 //! the `Dialog-Call` stack is a fixed array of 20 states. Only `Dialog-Return`,
 //! whose target comes off the stack, walks the parent table at run time.
+//! A step's bookkeeping (exceptions, errors, the return target) is a local of
+//! `dispatch`, so an event whose actions raise nothing costs the `match`, the
+//! action calls and a state write; chained events run out of line.
 //!
 //! # Snapshot testing
 //!
