@@ -2,11 +2,8 @@
 //! wall-clock benchmarks mislead: `cycle_cpu N` runs N cycles and prints the
 //! process CPU time per cycle (Linux, from /proc/self/stat).
 
-use nalgebra::{Isometry3, Vector3};
-use tracking::edge_search::GrayView;
-use tracking::experiments::{perturbed, test_mesh, test_object, three_camera_rig};
-use tracking::tracker::{Tracker, TrackerConfig};
-use vision::render::{Distractors, RenderConfig, Renderer, SceneObject};
+use tracking::experiments::BenchmarkFrame;
+use tracking::tracker::Tracker;
 
 /// User + system CPU seconds of this process.
 fn cpu_seconds() -> Option<f64> {
@@ -21,30 +18,9 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(1000);
-    let rig = three_camera_rig();
-    let model = test_object();
-    let truth = Isometry3::new(
-        Vector3::new(0.01, -0.005, 0.0),
-        Vector3::new(0.3, -0.2, 0.4),
-    );
-    let mut renderer = Renderer::new(RenderConfig {
-        distractors: Distractors {
-            count: 30,
-            in_front: true,
-            ..Distractors::default()
-        },
-        ..RenderConfig::default()
-    });
-    let images = renderer.render_all(&rig, &[SceneObject::new(test_mesh(&model), truth)], 0);
-    let views: Vec<GrayView<'_>> = images
-        .iter()
-        .map(|i| GrayView::new(i.width() as usize, i.height() as usize, i.as_raw()).unwrap())
-        .collect();
-    let mut tracker = Tracker::new(
-        rig.iter().map(|v| v.camera).collect(),
-        TrackerConfig::default(),
-    );
-    tracker.add_object("box", model, perturbed(&truth, 2e-3, 0.01));
+    let frame = BenchmarkFrame::new();
+    let views = frame.views();
+    let tracker = &frame.tracker;
     let fresh: Vec<Tracker> = (0..n).map(|_| tracker.clone()).collect();
     let (c0, w0) = (cpu_seconds().unwrap_or(0.0), std::time::Instant::now());
     let mut stages = tracking::report::StageTimes::default();

@@ -79,6 +79,58 @@ pub fn test_mesh(model: &ObjectModel) -> Mesh {
     Mesh::from_model_with_face_albedo(model, &[0.9, 0.55, 0.75, 0.65, 0.85, 0.6])
 }
 
+/// The frame the benchmark and `examples/cycle_cpu` time: the test box seen by
+/// [`three_camera_rig`] with 30 distractor edges in front, rendered once, and
+/// a tracker started 2 mm / 0.01 rad off the truth.
+pub struct BenchmarkFrame {
+    pub images: Vec<image::GrayImage>,
+    pub tracker: Tracker,
+}
+
+impl BenchmarkFrame {
+    pub fn new() -> Self {
+        let rig = three_camera_rig();
+        let model = test_object();
+        let truth = Isometry3::new(
+            Vector3::new(0.01, -0.005, 0.0),
+            Vector3::new(0.3, -0.2, 0.4),
+        );
+        let mut renderer = Renderer::new(RenderConfig {
+            distractors: Distractors {
+                count: 30,
+                in_front: true,
+                ..Distractors::default()
+            },
+            ..RenderConfig::default()
+        });
+        let images = renderer.render_all(&rig, &[SceneObject::new(test_mesh(&model), truth)], 0);
+        let mut tracker = Tracker::new(
+            rig.iter().map(|v| v.camera).collect(),
+            TrackerConfig::default(),
+        );
+        tracker.add_object("box", model, perturbed(&truth, 2e-3, 0.01));
+        Self { images, tracker }
+    }
+
+    /// The rendered images as the tracker reads them, in camera order.
+    pub fn views(&self) -> Vec<GrayView<'_>> {
+        self.images
+            .iter()
+            .map(|i| GrayView {
+                width: i.width() as usize,
+                height: i.height() as usize,
+                data: i.as_raw(),
+            })
+            .collect()
+    }
+}
+
+impl Default for BenchmarkFrame {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// A pose perturbed by `dt` (m, along (1, -1, 1)/√3) and `da` (rad, about (1, 1, 0)/√2).
 pub fn perturbed(pose: &Isometry3<f64>, dt: f64, da: f64) -> Isometry3<f64> {
     let t = Vector3::new(1.0, -1.0, 1.0).normalize() * dt;
