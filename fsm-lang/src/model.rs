@@ -22,6 +22,7 @@
 //! every walk over the model is deterministic.
 
 use crate::span::Span;
+use compact_str::CompactString;
 
 macro_rules! id_type {
     ($(#[$doc:meta])* $name:ident) => {
@@ -61,18 +62,31 @@ impl EventId {
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct Name {
     /// The first spelling, used for display, JSON and diagrams.
-    pub text: String,
+    pub text: CompactString,
     /// The folded key: lowercase, `-` replaced by `_`.
-    pub key: String,
+    pub key: CompactString,
 }
 
 impl Name {
     pub fn new(text: &str) -> Self {
         Name {
-            text: text.to_string(),
-            key: fold(text),
+            text: text.into(),
+            key: fold_compact(text),
         }
     }
+}
+
+/// [`fold`] into an inline string (no allocation for short names).
+fn fold_compact(name: &str) -> CompactString {
+    let mut out = CompactString::with_capacity(name.len());
+    for c in name.chars() {
+        out.push(if c == '-' {
+            '_'
+        } else {
+            c.to_ascii_lowercase()
+        });
+    }
+    out
 }
 
 /// Libero's name folding: case-insensitive, `-` equals `_`.

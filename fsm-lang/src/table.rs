@@ -46,7 +46,7 @@ pub struct Transition {
 
 /// The effective table of `m`.
 pub fn table(m: &Machine) -> Table {
-    let name = |s: crate::model::StateId| m.state(s).name.text.clone();
+    let name = |s: crate::model::StateId| m.state(s).name.text.to_string();
     let mut transitions = Vec::new();
     for s in m.state_ids() {
         // The same rows as `Machine::effective_rows`, without its scan of
@@ -69,7 +69,7 @@ pub fn table(m: &Machine) -> Table {
         for (e, row) in rows {
             transitions.push(Transition {
                 state: name(s),
-                event: m.event(e).name.text.clone(),
+                event: m.event(e).name.text.to_string(),
                 next: match row.target {
                     Target::Stay => name(s),
                     Target::State(t) => name(t),
@@ -77,22 +77,22 @@ pub fn table(m: &Machine) -> Table {
                 actions: row
                     .actions
                     .iter()
-                    .map(|&a| m.action(a).name.text.clone())
+                    .map(|&a| m.action(a).name.text.to_string())
                     .collect(),
             });
         }
     }
     Table {
         initial: name(m.initial),
-        states: m.states.iter().map(|s| s.name.text.clone()).collect(),
+        states: m.states.iter().map(|s| s.name.text.to_string()).collect(),
         parents: Parents(
             m.states
                 .iter()
-                .filter_map(|s| s.parent.map(|p| (s.name.text.clone(), name(p))))
+                .filter_map(|s| s.parent.map(|p| (s.name.text.to_string(), name(p))))
                 .collect(),
         ),
-        events: m.events.iter().map(|e| e.name.text.clone()).collect(),
-        actions: m.actions.iter().map(|a| a.name.text.clone()).collect(),
+        events: m.events.iter().map(|e| e.name.text.to_string()).collect(),
+        actions: m.actions.iter().map(|a| a.name.text.to_string()).collect(),
         transitions,
     }
 }

@@ -70,12 +70,12 @@ fn every_state_is_drawn() {
         let (d, md) = (dot(&m), mermaid(&m));
         for s in &m.states {
             assert!(
-                d.contains(&s.name.text),
+                d.contains(s.name.text.as_str()),
                 "{stem}: {} not in DOT",
                 s.name.text
             );
             assert!(
-                md.contains(&s.name.text) || md.contains(&s.name.text.replace('-', "_")),
+                md.contains(s.name.text.as_str()) || md.contains(&s.name.text.replace('-', "_")),
                 "{stem}: {} not in Mermaid",
                 s.name.text
             );

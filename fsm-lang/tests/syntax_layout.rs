@@ -101,3 +101,106 @@ fn comments_inside_strays_are_kept() {
     assert_eq!(texts, ["! a", "! b", "! c"]);
     assert!(parsed.diagnostics.has_errors());
 }
+
+// The grammar reads a plain row (`(--) Event -> Next` and `+ Action` lines,
+// nothing else between) in one piece, and anything else token by token. The
+// one-piece form only takes `(--)` markers, so writing `(00)` instead sends
+// the same text down the token-by-token path: both must give the same tree
+// and the same diagnostics (markers aside, which differ by construction).
+/// Text that is mostly rows, each a near miss of the plain shape: every
+/// piece (blank, name, arrow, `+`, tail) drawn from plain and odd variants.
+fn rowish() -> impl proptest::strategy::Strategy<Value = String> {
+    use proptest::prelude::*;
+    let sep = prop::sample::select(vec![
+        " ", " ", "\t", "  ", "", "\n", "\r\n", " ! c\n", "\u{0B}",
+    ]);
+    let name = prop::sample::select(vec![
+        "Go",
+        "Go",
+        "A",
+        "Foo-Bar_1",
+        "x.y",
+        "$other",
+        "\u{e9}",
+        "9z",
+        "A:",
+        "B :",
+        "",
+        "{",
+        "}",
+    ]);
+    let tail = prop::sample::select(vec![
+        "",
+        "\n",
+        " ",
+        " :",
+        ":",
+        " ! c",
+        "\n+ X",
+        "\n+\nX",
+        "\n  + X:",
+        "{",
+        "}",
+        "+x",
+        "\n    Next:\n",
+        "\n(--) Go -> A",
+        " -> B",
+        "\n-x\n",
+        "\n<A>",
+    ]);
+    let action = (
+        sep.clone(),
+        prop::sample::select(vec!["+", "+", "+x", "-"]),
+        sep.clone(),
+        name.clone(),
+    );
+    let row = (
+        prop::sample::select(vec!["(--)", "(--)", "(--)", "(12)", "(-)"]),
+        sep.clone(),
+        name.clone(),
+        sep.clone(),
+        prop::sample::select(vec!["->", "->", "-->", "-", ""]),
+        sep.clone(),
+        name,
+        prop::collection::vec(action, 0..3),
+        tail,
+    )
+        .prop_map(|(m, s1, e, s2, a, s3, t, acts, tail)| {
+            let mut r = format!("{m}{s1}{e}{s2}{a}{s3}{t}");
+            for (s4, plus, s5, n) in acts {
+                r.push_str(&format!("{s4}{plus}{s5}{n}"));
+            }
+            r.push_str(tail);
+            r
+        });
+    (prop::collection::vec((row, sep), 1..4)).prop_map(|rows| {
+        rows.into_iter()
+            .map(|(r, s)| format!("{r}{s}\n"))
+            .collect::<String>()
+    })
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+
+    #[test]
+    fn one_piece_rows_read_as_the_long_form_does(
+        rows in rowish()
+    ) {
+        let fast = format!("S:\n    {rows}T:\n");
+        let slow = fast.replace("(--)", "(00)");
+        let a = fsm_lang::parse("t.fsm", fast.as_bytes());
+        let b = fsm_lang::parse("t.fsm", slow.as_bytes());
+        let norm = |s: String| s.replace("(00)", "(--)");
+        proptest::prop_assert_eq!(
+            norm(format!("{:#?}", a.file)),
+            norm(format!("{:#?}", b.file)),
+            "text: {:?}", fast
+        );
+        proptest::prop_assert_eq!(
+            norm(a.diagnostics.render()),
+            norm(b.diagnostics.render()),
+            "text: {:?}", fast
+        );
+    }
+}

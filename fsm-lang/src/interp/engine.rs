@@ -369,20 +369,20 @@ impl<'m> Interpreter<'m> {
         self.machine
             .states
             .get(self.leaf.index())
-            .map_or_else(String::new, |s| s.name.text.clone())
+            .map_or_else(String::new, |s| s.name.text.to_string())
     }
 
     fn event_name(&self, event: EventId) -> String {
         self.machine
             .events
             .get(event.index())
-            .map_or_else(|| format!("#{}", event.0), |e| e.name.text.clone())
+            .map_or_else(|| format!("#{}", event.0), |e| e.name.text.to_string())
     }
 
     fn action_names(&self, actions: &[ActionId]) -> Vec<String> {
         actions
             .iter()
-            .map(|&a| self.machine.action(a).name.text.clone())
+            .map(|&a| self.machine.action(a).name.text.to_string())
             .collect()
     }
 }

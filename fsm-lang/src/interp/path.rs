@@ -174,7 +174,11 @@ mod tests {
     fn path(m: &Machine, source: &str, leaf: &str, target: &str) -> (Vec<String>, Vec<String>) {
         let s = |n: &str| m.find_state(n).unwrap();
         let p = transition_path(m, s(source), s(leaf), s(target));
-        let names = |v: Vec<StateId>| v.iter().map(|&x| m.state(x).name.text.clone()).collect();
+        let names = |v: Vec<StateId>| {
+            v.iter()
+                .map(|&x| m.state(x).name.text.to_string())
+                .collect()
+        };
         (names(p.exits), names(p.entries))
     }
 

@@ -4,11 +4,14 @@
 //! [`File::comments`] (a trivia list) so the formatter can put them back.
 
 use crate::span::Span;
+use compact_str::CompactString;
 
 /// A word as written, with where it is.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Ident {
-    pub text: String,
+    /// Inline up to 24 bytes: a dialog's names are short, and a big file
+    /// has hundreds of thousands of them.
+    pub text: CompactString,
     pub span: Span,
 }
 

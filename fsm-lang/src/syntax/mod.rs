@@ -128,14 +128,14 @@ fn span_of(p: &Pair<'_, Rule>) -> Span {
 
 fn ident(p: &Pair<'_, Rule>) -> Ident {
     Ident {
-        text: p.as_str().to_string(),
+        text: p.as_str().into(),
         span: span_of(p),
     }
 }
 
 /// The characters Libero accepts in a token.
 pub fn is_token_char(c: char) -> bool {
-    c.is_ascii_alphanumeric() || "_-()<>+$:".contains(c)
+    c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '(' | ')' | '<' | '>' | '+' | '$' | ':')
 }
 
 /// A well-formed name: a letter, then letters, digits, `-` or `_`, ending in
@@ -332,14 +332,14 @@ impl Builder<'_, '_> {
                 let text = h.as_str();
                 let len = text.find([' ', '\t', ':']).unwrap_or(text.len());
                 let name = Ident {
-                    text: text[..len].to_string(),
+                    text: text[..len].into(),
                     span: Span::new(span.start, span.start + len),
                 };
                 (name, span)
             }
             None => (
                 Ident {
-                    text: String::new(),
+                    text: Default::default(),
                     span: Span::default(),
                 },
                 Span::default(),
@@ -359,7 +359,7 @@ impl Builder<'_, '_> {
                 Rule::superref => {
                     let text = b.as_str();
                     let id = Ident {
-                        text: text[1..text.len() - 1].to_string(),
+                        text: text[1..text.len() - 1].into(),
                         span: Span::new(span.start + 1, span.end - 1),
                     };
                     self.check_name(&id, "superstate");
@@ -378,8 +378,12 @@ impl Builder<'_, '_> {
                     }
                     decl.supers.push(id);
                 }
-                Rule::row => {
-                    let row = self.row(b);
+                Rule::row | Rule::row_fast => {
+                    let row = if b.as_rule() == Rule::row_fast {
+                        Some(self.row_fast(&b))
+                    } else {
+                        self.row(b)
+                    };
                     if let Some(block) = &decl.block {
                         self.push(
                             Diagnostic::new(
@@ -469,12 +473,67 @@ impl Builder<'_, '_> {
         }
     }
 
+    /// A `row_fast` pair: marker, event, `->`, next state, then `+ Action`
+    /// pairs, separated by blanks and line breaks only.
+    fn row_fast(&mut self, p: &Pair<'_, Rule>) -> RowDecl {
+        let start = p.as_span().start();
+        let mut words = p
+            .as_str()
+            .split(|c: char| c.is_ascii_whitespace())
+            .scan(start, |at, w| {
+                let span = Span::new(*at, *at + w.len());
+                *at += w.len() + 1;
+                Some((w, span))
+            })
+            .filter(|(w, _)| !w.is_empty());
+        let mut next = || {
+            let (w, span) = words.next().unwrap_or(("", Span::new(start, start)));
+            Ident {
+                text: w.into(),
+                span,
+            }
+        };
+        let marker = next();
+        let event = next();
+        let arrow = next().span;
+        let target = next();
+        let mut actions = Vec::new();
+        loop {
+            let plus = next();
+            if plus.text.is_empty() {
+                break;
+            }
+            actions.push((plus.span, next()));
+        }
+        self.check_event_name(&event);
+        self.check_name(&target, "state");
+        let span = Span::new(start, target.span.end);
+        let actions = actions
+            .into_iter()
+            .map(|(plus, name)| {
+                self.check_name(&name, "action");
+                ActionDecl {
+                    plus,
+                    name: Some(name),
+                }
+            })
+            .collect();
+        RowDecl {
+            marker,
+            event,
+            arrow: Some(arrow),
+            target: Some(target),
+            actions,
+            span,
+        }
+    }
+
     fn row(&mut self, p: Pair<'_, Rule>) -> Option<RowDecl> {
         let span = span_of(&p);
         // A row starts with its marker, `(--)` or `(nn)`: four ASCII bytes.
         let marker_span = Span::new(span.start, (span.start + 4).min(span.end));
         let marker = Ident {
-            text: self.text[marker_span.range()].to_string(),
+            text: self.text[marker_span.range()].into(),
             span: marker_span,
         };
         let mut event = None;
@@ -487,14 +546,14 @@ impl Builder<'_, '_> {
                 Rule::row_line => {
                     let [e, a, t] = row_line_spans(&part);
                     let id = Ident {
-                        text: self.text[e.range()].to_string(),
+                        text: self.text[e.range()].into(),
                         span: e,
                     };
                     self.check_event_name(&id);
                     event = Some(id);
                     arrow = Some(a);
                     let id = Ident {
-                        text: self.text[t.range()].to_string(),
+                        text: self.text[t.range()].into(),
                         span: t,
                     };
                     self.check_name(&id, "state");
