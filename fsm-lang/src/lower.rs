@@ -17,10 +17,11 @@
 use crate::diag::{Code, Diagnostic, Label};
 use crate::model::{
     Action, ActionId, Builtin, DialogOption, Event, EventId, Machine, Name, Row, State, StateId,
-    Target, fold,
+    Target, fold, fold_compact,
 };
 use crate::span::Span;
 use crate::syntax::ast::{self, BodyItem, Item, OptionLine, StateDecl};
+use compact_str::CompactString;
 use rustc_hash::FxHashMap;
 use std::collections::hash_map::Entry;
 use std::hash::{Hash, Hasher};
@@ -38,9 +39,13 @@ pub const DEFAULTS: &str = "Defaults";
 
 /// Lower `file` into a machine, or `None` when it has no states at all.
 pub fn lower(file: &ast::File, diags: &mut Vec<Diagnostic>) -> Option<Machine> {
-    let mut cx = Lower::default();
+    let mut cx = Lower {
+        diags: std::mem::take(diags),
+        ..Lower::default()
+    };
     cx.collect_items(&file.items, None, 0);
     if cx.decls.is_empty() {
+        *diags = cx.diags;
         diags.push(
             Diagnostic::new(
                 Code::NoStates,
@@ -53,7 +58,6 @@ pub fn lower(file: &ast::File, diags: &mut Vec<Diagnostic>) -> Option<Machine> {
         );
         return None;
     }
-    cx.diags = std::mem::take(diags);
     let machine = cx.build();
     *diags = cx.diags;
     Some(machine)
@@ -111,7 +115,12 @@ struct Lower<'a> {
     parents: Vec<Option<StateId>>,
     depths: Vec<u32>,
     options: Vec<&'a OptionLine>,
-    by_key: FxHashMap<Key<'a>, StateId>,
+    /// State ids by folded name. The folded name is kept inline in the
+    /// table (not borrowed from the syntax tree), so a lookup reads the
+    /// table and nothing else: in a big file the tree is far out of cache.
+    by_key: FxHashMap<CompactString, StateId>,
+    /// States whose name an earlier state already has (reported).
+    dups: Vec<StateId>,
     events: Vec<Event>,
     event_keys: FxHashMap<Key<'a>, EventId>,
     actions: Vec<Action>,
@@ -154,31 +163,64 @@ impl<'a> Lower<'a> {
         }
     }
 
+    /// Number the state, register its name, and go down its block. The
+    /// walk touches each declaration's header only: its body is read once,
+    /// later, by [`Lower::own_rows`] (a big file's syntax tree does not fit
+    /// in the cache, so every extra pass over it costs a trip to memory).
     fn collect_state(&mut self, decl: &'a StateDecl, parent: Option<StateId>, depth: u32) {
         let id = StateId(self.decls.len() as u32);
         self.decls.push(decl);
         self.parents.push(parent);
         self.depths.push(depth);
-        for b in &decl.body {
-            if let BodyItem::Option(o) = b {
-                self.options.push(o);
-            }
-        }
+        self.register_state(id, decl);
         if let Some(block) = &decl.block {
             self.collect_items(&block.items, Some(id), depth + 1);
         }
     }
 
+    /// Map the state's folded name to its id; report a duplicate (across
+    /// all levels).
+    fn register_state(&mut self, id: StateId, d: &'a StateDecl) {
+        if d.name.text.is_empty() {
+            return;
+        }
+        match self.by_key.entry(fold_compact(&d.name.text)) {
+            Entry::Occupied(first) => {
+                let f = self.decls[first.get().index()];
+                self.dups.push(id);
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::DuplicateState,
+                        format!("state `{}` is defined twice", d.name.text),
+                        Label::new(d.name.span, "defined again here"),
+                    )
+                    .with_secondary(Label::new(f.name.span, "first defined here"))
+                    .with_note("state names are unique across the whole file, at every nesting level, ignoring case and `-`/`_`"),
+                );
+            }
+            Entry::Vacant(slot) => {
+                slot.insert(id);
+            }
+        }
+    }
+
     fn build(&mut self) -> Machine {
-        self.options.sort_by_key(|o| o.span.start);
-        self.register_states();
-        let defaults = self.find_defaults();
-        self.intern_names();
+        let n = self.decls.len();
+        // One pass over the bodies: rows (naming events and actions as they
+        // first appear), superstates, options.
         let mut scratch = RowScratch::default();
-        let mut rows: Vec<OwnRows> = (0..self.decls.len())
-            .map(|i| self.own_rows(StateId(i as u32), &mut scratch))
-            .collect();
-        let mut supers = self.resolve_superstates();
+        let mut rows: Vec<OwnRows> = Vec::with_capacity(n);
+        let mut supers: Vec<Vec<StateId>> = Vec::with_capacity(n);
+        let mut heads: Vec<(Name, Span)> = Vec::with_capacity(n);
+        for i in 0..n {
+            let d = self.decls[i];
+            heads.push((Name::new(&d.name.text), d.header));
+            rows.push(self.own_rows(StateId(i as u32), &mut scratch));
+            supers.push(self.superstates_of(i));
+        }
+        self.options.sort_by_key(|o| o.span.start);
+        let defaults = self.find_defaults();
+        self.break_superstate_loops(&mut supers);
         if inherit(&mut rows, &supers, self.events.len()).is_err() {
             let first = self.decls[0];
             self.diags.push(
@@ -196,21 +238,19 @@ impl<'a> Lower<'a> {
 
         let mut states: Vec<State> = rows
             .into_iter()
+            .zip(heads)
             .enumerate()
-            .map(|(i, r)| {
-                let d = self.decls[i];
-                State {
-                    name: Name::new(&d.name.text),
-                    span: d.header,
-                    parent: self.parents[i],
-                    children: Vec::new(),
-                    superstates: std::mem::take(&mut supers[i]),
-                    depth: self.depths[i],
-                    rows: r.rows,
-                    other: r.other,
-                    entry: r.entry.unwrap_or_default(),
-                    exit: r.exit.unwrap_or_default(),
-                }
+            .map(|(i, (r, (name, span)))| State {
+                name,
+                span,
+                parent: self.parents[i],
+                children: Vec::new(),
+                superstates: std::mem::take(&mut supers[i]),
+                depth: self.depths[i],
+                rows: r.rows,
+                other: r.other,
+                entry: r.entry.unwrap_or_default(),
+                exit: r.exit.unwrap_or_default(),
             })
             .collect();
         for i in 0..states.len() {
@@ -235,35 +275,6 @@ impl<'a> Lower<'a> {
         }
     }
 
-    /// Map folded names to ids; report duplicates (across all levels).
-    fn register_states(&mut self) {
-        self.by_key.reserve(self.decls.len());
-        for i in 0..self.decls.len() {
-            let d: &'a StateDecl = self.decls[i];
-            let key = Key(&d.name.text);
-            if d.name.text.is_empty() {
-                continue;
-            }
-            match self.by_key.entry(key) {
-                Entry::Occupied(first) => {
-                    let f = self.decls[first.get().index()];
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::DuplicateState,
-                            format!("state `{}` is defined twice", d.name.text),
-                            Label::new(d.name.span, "defined again here"),
-                        )
-                        .with_secondary(Label::new(f.name.span, "first defined here"))
-                        .with_note("state names are unique across the whole file, at every nesting level, ignoring case and `-`/`_`"),
-                    );
-                }
-                Entry::Vacant(slot) => {
-                    slot.insert(StateId(i as u32));
-                }
-            }
-        }
-    }
-
     /// The fallback state: top level, named `Defaults` or by `-defaults=`.
     fn find_defaults(&mut self) -> Option<StateId> {
         let option = self.options.iter().rev().find_map(|o| {
@@ -274,11 +285,23 @@ impl<'a> Lower<'a> {
             .as_ref()
             .map_or(DEFAULTS.to_string(), |(n, _)| n.clone());
         let key = Key(&name);
+        // Every state of that name: the first one registered, and the
+        // duplicates (few), in source order.
+        let mut named: Vec<usize> = self
+            .state_named(&name)
+            .map(|s| s.index())
+            .into_iter()
+            .collect();
+        named.extend(
+            self.dups
+                .iter()
+                .map(|s| s.index())
+                .filter(|&i| Key(&self.decls[i].name.text) == key),
+        );
+        named.sort_unstable();
         let mut found = None;
-        for (i, d) in self.decls.iter().enumerate() {
-            if Key(&d.name.text) != key {
-                continue;
-            }
+        for i in named {
+            let d = self.decls[i];
             if self.parents[i].is_some() {
                 self.diags.push(
                     Diagnostic::new(
@@ -301,30 +324,41 @@ impl<'a> Lower<'a> {
         found
     }
 
-    fn intern_names(&mut self) {
-        for i in 0..self.decls.len() {
-            let d: &'a StateDecl = self.decls[i];
-            for row in d.rows() {
-                if !row.event.text.starts_with('$')
-                    && let Entry::Vacant(slot) = self.event_keys.entry(Key(&row.event.text))
-                {
-                    slot.insert(EventId(self.events.len() as u32));
-                    self.events.push(Event {
-                        name: Name::new(&row.event.text),
-                        span: row.event.span,
-                    });
-                }
-                for a in row.actions.iter().filter_map(|a| a.name.as_ref()) {
-                    if let Entry::Vacant(slot) = self.action_keys.entry(Key(&a.text)) {
-                        slot.insert(ActionId(self.actions.len() as u32));
-                        let name = Name::new(&a.text);
-                        self.actions.push(Action {
-                            builtin: Builtin::from_key(&name.key),
-                            name,
-                            span: a.span,
-                        });
-                    }
-                }
+    /// The state of that name (folded), if any.
+    fn state_named(&self, name: &str) -> Option<StateId> {
+        self.by_key.get(fold_compact(name).as_str()).copied()
+    }
+
+    /// The id of an event, numbered in order of first appearance.
+    fn intern_event(&mut self, id: &'a ast::Ident) -> EventId {
+        match self.event_keys.entry(Key(&id.text)) {
+            Entry::Occupied(e) => *e.get(),
+            Entry::Vacant(slot) => {
+                let e = EventId(self.events.len() as u32);
+                slot.insert(e);
+                self.events.push(Event {
+                    name: Name::new(&id.text),
+                    span: id.span,
+                });
+                e
+            }
+        }
+    }
+
+    /// The id of an action, numbered in order of first appearance.
+    fn intern_action(&mut self, id: &'a ast::Ident) -> ActionId {
+        match self.action_keys.entry(Key(&id.text)) {
+            Entry::Occupied(a) => *a.get(),
+            Entry::Vacant(slot) => {
+                let a = ActionId(self.actions.len() as u32);
+                slot.insert(a);
+                let name = Name::new(&id.text);
+                self.actions.push(Action {
+                    builtin: Builtin::from_key(&name.key),
+                    name,
+                    span: id.span,
+                });
+                a
             }
         }
     }
@@ -364,7 +398,10 @@ impl<'a> Lower<'a> {
 
     fn own_rows(&mut self, id: StateId, scratch: &mut RowScratch<'a>) -> OwnRows {
         let decl: &'a StateDecl = self.decls[id.index()];
-        let mut own = OwnRows::default();
+        let mut own = OwnRows {
+            rows: Vec::with_capacity(decl.body.len()),
+            ..OwnRows::default()
+        };
         let RowScratch {
             seen,
             slot,
@@ -373,13 +410,20 @@ impl<'a> Lower<'a> {
         seen.clear();
         slot.clear();
         replaced.clear();
-        for row in decl.rows() {
+        for b in &decl.body {
+            let row = match b {
+                BodyItem::Row(row) => row,
+                BodyItem::Option(o) => {
+                    self.options.push(o);
+                    continue;
+                }
+            };
             let key = Key(&row.event.text);
             let actions: Vec<ActionId> = row
                 .actions
                 .iter()
                 .filter_map(|a| a.name.as_ref())
-                .filter_map(|a| self.action_keys.get(&Key(&a.text)).copied())
+                .map(|a| self.intern_action(a))
                 .collect();
             if let Some(prev) = seen.insert(key, row.span) {
                 self.diags.push(
@@ -418,8 +462,8 @@ impl<'a> Lower<'a> {
             }
             let target = match &row.target {
                 None => Target::Stay,
-                Some(t) => match self.by_key.get(&Key(&t.text)) {
-                    Some(&s) => Target::State(s),
+                Some(t) => match self.state_named(&t.text) {
+                    Some(s) => Target::State(s),
                     None => {
                         if !t.text.is_empty() && crate::syntax::is_valid_name(&t.text) {
                             let d = self.undefined_state(&t.text, t.span, "no state has this name");
@@ -442,9 +486,7 @@ impl<'a> Lower<'a> {
             if row.event.text.starts_with('$') {
                 continue; // an unknown special event, already reported
             }
-            let Some(&event) = self.event_keys.get(&key) else {
-                continue;
-            };
+            let event = self.intern_event(&row.event);
             let new = Row {
                 event,
                 target,
@@ -470,42 +512,46 @@ impl<'a> Lower<'a> {
         self.decls[s]
             .supers
             .iter()
-            .find(|r| self.by_key.get(&Key(&r.text)) == Some(&p))
+            .find(|r| self.state_named(&r.text) == Some(p))
             .map_or(Span::default(), |r| r.span)
     }
 
-    /// Resolve every `<Super>`; report undefined ones and loops. Edges that
-    /// close a loop are dropped so inheritance stays well defined.
-    fn resolve_superstates(&mut self) -> Vec<Vec<StateId>> {
-        let mut supers: Vec<Vec<StateId>> = vec![Vec::new(); self.decls.len()];
-        for (i, d) in self.decls.iter().enumerate() {
-            for s in &d.supers {
-                match self.by_key.get(&Key(&s.text)) {
-                    Some(&p) => {
-                        if !supers[i].contains(&p) {
-                            supers[i].push(p);
-                        }
+    /// Resolve the `<Super>`s of state `i`; report undefined ones.
+    fn superstates_of(&mut self, i: usize) -> Vec<StateId> {
+        let d: &'a StateDecl = self.decls[i];
+        let mut supers = Vec::new();
+        for s in &d.supers {
+            match self.state_named(&s.text) {
+                Some(p) => {
+                    if !supers.contains(&p) {
+                        supers.push(p);
                     }
-                    None => {
-                        if !crate::syntax::is_valid_name(&s.text) {
-                            continue;
-                        }
-                        let mut d = Diagnostic::new(
-                            Code::UndefinedSuperstate,
-                            format!("undefined superstate `{}`", s.text),
-                            Label::new(s.span, "no state has this name"),
-                        );
-                        if let Some(sug) = self.suggest(&s.text) {
-                            d = d.with_help(format!(
-                                "did you mean `{}`?",
-                                self.decls[sug.index()].name.text
-                            ));
-                        }
-                        self.diags.push(d);
+                }
+                None => {
+                    if !crate::syntax::is_valid_name(&s.text) {
+                        continue;
                     }
+                    let mut d = Diagnostic::new(
+                        Code::UndefinedSuperstate,
+                        format!("undefined superstate `{}`", s.text),
+                        Label::new(s.span, "no state has this name"),
+                    );
+                    if let Some(sug) = self.suggest(&s.text) {
+                        d = d.with_help(format!(
+                            "did you mean `{}`?",
+                            self.decls[sug.index()].name.text
+                        ));
+                    }
+                    self.diags.push(d);
                 }
             }
         }
+        supers
+    }
+
+    /// Report superstate loops. Edges that close a loop are dropped so
+    /// inheritance stays well defined.
+    fn break_superstate_loops(&mut self, supers: &mut [Vec<StateId>]) {
         // Iterative depth-first search for back edges (chains may be long).
         let n = self.decls.len();
         let mut colour = vec![0u8; n]; // 0 new, 1 on the stack, 2 done
@@ -557,7 +603,6 @@ impl<'a> Lower<'a> {
                 }
             }
         }
-        supers
     }
 }
 
@@ -605,6 +650,7 @@ fn inherit(rows: &mut [OwnRows], supers: &[Vec<StateId>], events: usize) -> Resu
                     }
                     r
                 };
+                eff.rows.reserve(parent.rows.len());
                 for r in &parent.rows {
                     let m = &mut mark[r.event.index()];
                     if *m != s as u32 {

@@ -77,7 +77,7 @@ impl Name {
 }
 
 /// [`fold`] into an inline string (no allocation for short names).
-fn fold_compact(name: &str) -> CompactString {
+pub(crate) fn fold_compact(name: &str) -> CompactString {
     let mut out = CompactString::with_capacity(name.len());
     for c in name.chars() {
         out.push(if c == '-' {

@@ -346,11 +346,13 @@ impl Builder<'_, '_> {
             ),
         };
         self.check_name(&name, "state");
+        // Sized once from the pairs left (rows, mostly): a big file has a
+        // body per state, and growing each by doubling wastes half of them.
         let mut decl = StateDecl {
             name,
             header: header_span,
             supers: Vec::new(),
-            body: Vec::new(),
+            body: Vec::with_capacity(inner.len()),
             block: None,
         };
         for b in inner {
