@@ -96,6 +96,10 @@ fn run(command: Command) -> Result<(), Failure> {
                 let c = fsm_lang::compile_file(f);
                 eprint!("{}", c.diagnostics.render());
                 ok &= c.machine.is_some();
+                // Nothing more is read from it, and taking a big machine
+                // apart costs a tenth of the check: the process's exit
+                // frees it at once.
+                std::mem::forget(c);
             }
             if ok { Ok(()) } else { Err(Failure::Invalid) }
         }

@@ -78,15 +78,22 @@ impl Name {
 
 /// [`fold`] into an inline string (no allocation for short names).
 pub(crate) fn fold_compact(name: &str) -> CompactString {
-    let mut out = CompactString::with_capacity(name.len());
-    for c in name.chars() {
-        out.push(if c == '-' {
-            '_'
-        } else {
-            c.to_ascii_lowercase()
-        });
+    // Byte-wise into a buffer the size of an inline string: folding only
+    // changes ASCII bytes, so the result is still UTF-8.
+    let mut buf = [0u8; 24];
+    if name.len() <= buf.len() {
+        for (o, b) in buf.iter_mut().zip(name.bytes()) {
+            *o = if b == b'-' {
+                b'_'
+            } else {
+                b.to_ascii_lowercase()
+            };
+        }
+        if let Ok(folded) = std::str::from_utf8(&buf[..name.len()]) {
+            return CompactString::new(folded);
+        }
     }
-    out
+    CompactString::from(fold(name))
 }
 
 /// Libero's name folding: case-insensitive, `-` equals `_`.
