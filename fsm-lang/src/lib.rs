@@ -49,7 +49,12 @@ pub struct Parsed {
 }
 
 fn lossy(source: &[u8]) -> String {
-    String::from_utf8_lossy(source).into_owned()
+    // Text (the usual case) is checked word by word; only bad bytes need the
+    // slow, replacing walk.
+    match std::str::from_utf8(source) {
+        Ok(text) => text.to_owned(),
+        Err(_) => String::from_utf8_lossy(source).into_owned(),
+    }
 }
 
 /// Bytes -> syntax tree, then `then` (the later stages) on the tree; every

@@ -35,7 +35,7 @@ pub enum Text<'a> {
 
 /// Cut `source` at the first 0x1A byte and check that what is left is text.
 pub fn text_of(source: &[u8]) -> Text<'_> {
-    let cut = source.iter().position(|&b| b == DOS_EOF);
+    let cut = memchr::memchr(DOS_EOF, source);
     let bytes = &source[..cut.unwrap_or(source.len())];
     match std::str::from_utf8(bytes) {
         Err(e) => Text::NotText(e.valid_up_to(), "this byte is not UTF-8 text"),
@@ -98,16 +98,16 @@ pub fn parse_text(
 }
 
 /// The first `{` deeper than [`MAX_NESTING`], ignoring comments (from a
-/// `!` to the end of its line). One pass over the bytes: the characters that
-/// matter are ASCII.
+/// `!` to the end of its line). The characters that matter are ASCII, and
+/// rare: jump from one to the next.
 fn too_deep(text: &str) -> Option<usize> {
+    let bytes = text.as_bytes();
     let mut depth = 0usize;
-    let mut in_comment = false;
-    for (i, &c) in text.as_bytes().iter().enumerate() {
-        match c {
-            b'\n' => in_comment = false,
-            _ if in_comment => {}
-            b'!' => in_comment = true,
+    let mut at = 0;
+    while let Some(i) = memchr::memchr3(b'{', b'}', b'!', &bytes[at..]) {
+        let i = at + i;
+        at = i + 1;
+        match bytes[i] {
             b'{' => {
                 depth += 1;
                 if depth > MAX_NESTING {
@@ -115,7 +115,11 @@ fn too_deep(text: &str) -> Option<usize> {
                 }
             }
             b'}' => depth = depth.saturating_sub(1),
-            _ => {}
+            // A comment: on to the end of its line.
+            _ => match memchr::memchr(b'\n', &bytes[at..]) {
+                Some(nl) => at += nl + 1,
+                None => break,
+            },
         }
     }
     None
@@ -330,7 +334,10 @@ impl Builder<'_, '_> {
                 let span = span_of(&h);
                 // `Name`, blanks, `:`: a name holds no blank and no `:`.
                 let text = h.as_str();
-                let len = text.find([' ', '\t', ':']).unwrap_or(text.len());
+                let len = text
+                    .bytes()
+                    .position(|b| matches!(b, b' ' | b'\t' | b':'))
+                    .unwrap_or(text.len());
                 let name = Ident {
                     text: text[..len].into(),
                     span: Span::new(span.start, span.start + len),
