@@ -39,7 +39,7 @@ pub fn text_of(source: &[u8]) -> Text<'_> {
     let bytes = &source[..cut.unwrap_or(source.len())];
     match std::str::from_utf8(bytes) {
         Err(e) => Text::NotText(e.valid_up_to(), "this byte is not UTF-8 text"),
-        Ok(text) => match text.find('\0') {
+        Ok(text) => match memchr::memchr(0, text.as_bytes()) {
             Some(at) => Text::NotText(at, "a NUL byte: this looks like a binary file"),
             None => Text::Ok(text, cut),
         },
@@ -486,20 +486,21 @@ impl Builder<'_, '_> {
     /// pairs, separated by blanks and line breaks only.
     fn row_fast(&mut self, p: &Pair<'_, Rule>) -> RowDecl {
         let start = p.as_span().start();
-        let mut words = p
-            .as_str()
-            .split(|c: char| c.is_ascii_whitespace())
-            .scan(start, |at, w| {
-                let span = Span::new(*at, *at + w.len());
-                *at += w.len() + 1;
-                Some((w, span))
-            })
-            .filter(|(w, _)| !w.is_empty());
+        let text = p.as_str();
+        let bytes = text.as_bytes();
+        let mut at = 0;
+        // The next blank-separated word (empty at the end).
         let mut next = || {
-            let (w, span) = words.next().unwrap_or(("", Span::new(start, start)));
+            while at < bytes.len() && bytes[at].is_ascii_whitespace() {
+                at += 1;
+            }
+            let from = at;
+            while at < bytes.len() && !bytes[at].is_ascii_whitespace() {
+                at += 1;
+            }
             Ident {
-                text: w.into(),
-                span,
+                text: text[from..at].into(),
+                span: Span::new(start + from, start + at),
             }
         };
         let marker = next();
@@ -512,21 +513,17 @@ impl Builder<'_, '_> {
             if plus.text.is_empty() {
                 break;
             }
-            actions.push((plus.span, next()));
+            actions.push(ActionDecl {
+                plus: plus.span,
+                name: Some(next()),
+            });
         }
         self.check_event_name(&event);
         self.check_name(&target, "state");
+        for name in actions.iter().filter_map(|a| a.name.as_ref()) {
+            self.check_name(name, "action");
+        }
         let span = Span::new(start, target.span.end);
-        let actions = actions
-            .into_iter()
-            .map(|(plus, name)| {
-                self.check_name(&name, "action");
-                ActionDecl {
-                    plus,
-                    name: Some(name),
-                }
-            })
-            .collect();
         RowDecl {
             marker,
             event,
