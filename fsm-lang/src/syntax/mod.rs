@@ -394,11 +394,14 @@ impl Builder<'_, '_> {
                         self.row(b)
                     };
                     if let Some(block) = &decl.block {
+                        // The row itself (marker to next state), not the
+                        // layout its pair may have taken in after it.
+                        let at = row.as_ref().map_or(span, |r| r.span);
                         self.push(
                             Diagnostic::new(
                                 Code::RowAfterBlock,
                                 format!("row after the child block of `{}`", decl.name.text),
-                                Label::new(span, "rows must come before the block"),
+                                Label::new(at, "rows must come before the block"),
                             )
                             .with_secondary(Label::new(block.open, "the block opens here")),
                         );
