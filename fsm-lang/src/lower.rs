@@ -22,6 +22,7 @@ use crate::model::{
 use crate::span::Span;
 use crate::syntax::ast::{self, BodyItem, Item, OptionLine, StateDecl};
 use compact_str::CompactString;
+use hashbrown::HashTable;
 use rustc_hash::FxHashMap;
 use std::collections::hash_map::Entry;
 use std::hash::{Hash, Hasher};
@@ -109,16 +110,25 @@ impl Hash for Key<'_> {
     }
 }
 
+/// The hash of a folded name.
+fn key_hash(key: &str) -> u64 {
+    let mut h = rustc_hash::FxHasher::default();
+    h.write(key.as_bytes());
+    h.finish()
+}
+
 #[derive(Default)]
 struct Lower<'a> {
     decls: Vec<&'a StateDecl>,
     parents: Vec<Option<StateId>>,
     depths: Vec<u32>,
     options: Vec<&'a OptionLine>,
-    /// State ids by folded name. The folded name is kept inline in the
-    /// table (not borrowed from the syntax tree), so a lookup reads the
-    /// table and nothing else: in a big file the tree is far out of cache.
-    by_key: FxHashMap<CompactString, StateId>,
+    /// State ids by folded name: the table holds ids only (4 bytes each,
+    /// so it stays in cache in a big file) and compares against
+    /// `state_keys`, the folded names in state order (next states are
+    /// mostly near the state that names them, so that is in cache too).
+    by_key: HashTable<StateId>,
+    state_keys: Vec<CompactString>,
     /// States whose name an earlier state already has (reported).
     dups: Vec<StateId>,
     events: Vec<Event>,
@@ -172,6 +182,7 @@ impl<'a> Lower<'a> {
         self.decls.push(decl);
         self.parents.push(parent);
         self.depths.push(depth);
+        self.state_keys.push(CompactString::default());
         self.register_state(id, decl);
         if let Some(block) = &decl.block {
             self.collect_items(&block.items, Some(id), depth + 1);
@@ -184,8 +195,16 @@ impl<'a> Lower<'a> {
         if d.name.text.is_empty() {
             return;
         }
-        match self.by_key.entry(fold_compact(&d.name.text)) {
-            Entry::Occupied(first) => {
+        let key = fold_compact(&d.name.text);
+        let hash = key_hash(&key);
+        self.state_keys[id.index()] = key;
+        let keys = &self.state_keys;
+        let same = |s: &StateId| keys[s.index()] == keys[id.index()];
+        match self
+            .by_key
+            .entry(hash, same, |s| key_hash(&keys[s.index()]))
+        {
+            hashbrown::hash_table::Entry::Occupied(first) => {
                 let f = self.decls[first.get().index()];
                 self.dups.push(id);
                 self.diags.push(
@@ -198,7 +217,7 @@ impl<'a> Lower<'a> {
                     .with_note("state names are unique across the whole file, at every nesting level, ignoring case and `-`/`_`"),
                 );
             }
-            Entry::Vacant(slot) => {
+            hashbrown::hash_table::Entry::Vacant(slot) => {
                 slot.insert(id);
             }
         }
@@ -214,7 +233,11 @@ impl<'a> Lower<'a> {
         let mut heads: Vec<(Name, Span)> = Vec::with_capacity(n);
         for i in 0..n {
             let d = self.decls[i];
-            heads.push((Name::new(&d.name.text), d.header));
+            let name = Name {
+                text: d.name.text.clone(),
+                key: self.state_keys[i].clone(),
+            };
+            heads.push((name, d.header));
             rows.push(self.own_rows(StateId(i as u32), &mut scratch));
             supers.push(self.superstates_of(i));
         }
@@ -326,7 +349,10 @@ impl<'a> Lower<'a> {
 
     /// The state of that name (folded), if any.
     fn state_named(&self, name: &str) -> Option<StateId> {
-        self.by_key.get(fold_compact(name).as_str()).copied()
+        let key = fold_compact(name);
+        self.by_key
+            .find(key_hash(&key), |s| self.state_keys[s.index()] == key)
+            .copied()
     }
 
     /// The id of an event, numbered in order of first appearance.
