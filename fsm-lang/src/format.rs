@@ -260,13 +260,19 @@ fn row(r: &RowDecl, indent: usize, out: &mut Vec<Line>) {
 /// Compile and format `source`: the canonical text, or the diagnostics when
 /// the file has errors (a file that does not check is not reformatted).
 pub fn format_source(file_name: &str, source: &[u8]) -> Result<String, crate::diag::Diagnostics> {
-    let compiled = crate::compile(file_name, source);
-    if compiled.diagnostics.has_errors() {
-        return Err(compiled.diagnostics);
+    // The checks of `compile`, keeping the syntax tree they ran on: the
+    // file is parsed once.
+    let (file, diagnostics) = crate::front(file_name, source, |file, diags| {
+        if let Some(machine) = crate::lower::lower(&file, diags) {
+            crate::check::check(&machine, diags);
+        }
+        Some(file)
+    });
+    if diagnostics.has_errors() {
+        return Err(diagnostics);
     }
-    let parsed = crate::parse(file_name, source);
-    match (&parsed.file, crate::syntax::text_of(source)) {
-        (Some(file), crate::syntax::Text::Ok(text, _)) => Ok(format(file, text)),
-        _ => Err(parsed.diagnostics),
+    match (file, crate::syntax::text_of(source)) {
+        (Some(file), crate::syntax::Text::Ok(text, _)) => Ok(format(&file, text)),
+        _ => Err(diagnostics),
     }
 }

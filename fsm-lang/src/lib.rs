@@ -59,7 +59,7 @@ fn lossy(source: &[u8]) -> String {
 
 /// Bytes -> syntax tree, then `then` (the later stages) on the tree; every
 /// stage's diagnostics collected, sorted, in one [`Diagnostics`].
-fn front<T>(
+pub(crate) fn front<T>(
     file_name: &str,
     source: &[u8],
     then: impl FnOnce(syntax::ast::File, &mut Vec<Diagnostic>) -> Option<T>,
