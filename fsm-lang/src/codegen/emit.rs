@@ -5,10 +5,13 @@
 //!
 //! - `State` / `Event` enums with name tables and metadata constants;
 //! - the `Actions` trait, one method per user action;
+//! - `Leaf`, a private enum of the leaves alone (the only states ever
+//!   active), the machine's record of where it is: `step` matches on it;
 //! - `Machine<A>`, whose private methods are: one per distinct transition
-//!   (`t0`, `t1`, ... straight-line action calls, then the precomputed exit and
-//!   entry calls), one per state with `$entry` / `$exit` actions (`en_*`,
-//!   `ex_*`), `step` (a `match` from (leaf, event) to a transition), `one`
+//!   (`t0`, `t1`, ... straight-line action calls, then the precomputed exit
+//!   and entry calls, then the write of the leaf), one per state with
+//!   `$entry` / `$exit` actions (`en_*`, `ex_*`), `step` (a `match` from
+//!   (leaf, event) to a transition), `one`
 //!   (a step and its trace record), `finish` (done, or on to `chain`: the
 //!   next and exception events, the runaway bound) and `before` (starting,
 //!   or refusing events once terminated);
@@ -19,7 +22,10 @@
 //! The fast path: `dispatch` inlines its first step. As the bookkeeping is a
 //! local and `Ctx` too, when the actions raised nothing, set no next event and
 //! did not fail, the compiler sees every check of them fold, and a transition
-//! is the action calls and one write of the state; `chain` and `travel` (the
+//! is the action calls and one write of the leaf. Every arm of `step` ends in
+//! that write (internal rows write back the leaf they stay in), so the
+//! compiler merges the writes into one store and, where the arms differ only
+//! in the leaf written, picks it without a branch; `chain` and `travel` (the
 //! `Dialog-Return` walk) are out of line, and `terminated` is a constant
 //! `false` in dialogs without `Terminate-The-Program`.
 //!
@@ -441,7 +447,7 @@ impl Gen<'_> {
                         r.err.get_or_insert(#overflow);
                         #stop
                     }
-                    self.stack[self.depth] = r.call_leaf;
+                    self.stack[self.depth] = r.call_leaf.state();
                     self.depth += 1;
                 },
                 Some(Builtin::DialogReturn) => match &self.return_event {
@@ -483,6 +489,54 @@ impl Gen<'_> {
         format_ident!("ex_{}", self.ids.state_fns[s.index()])
     }
 
+    /// `Leaf`: the machine's private record of the active state. Only leaves
+    /// are ever active, so numbering just them, densely from 0, makes
+    /// `step`'s `match` a jump table without a range check or a default arm.
+    /// `u32` rather than a byte: a byte write would merge into the old value
+    /// of its register, tying one event's write to the last one's read.
+    fn leaf_enum(&self) -> TokenStream {
+        let leaves: Vec<&Ident> = self
+            .plan
+            .leaves
+            .iter()
+            .map(|l| self.state(l.leaf))
+            .collect();
+        let initial = self.state(self.plan.init_leaf);
+        let of = if self.uses_return {
+            quote! {
+                /// The leaf `state` is, if it is one (`Dialog-Return` pops
+                /// states off the stack).
+                const fn of(state: State) -> Option<Leaf> {
+                    match state {
+                        #( State::#leaves => Some(Leaf::#leaves), )*
+                        _ => None,
+                    }
+                }
+            }
+        } else {
+            quote! {}
+        };
+        quote! {
+            /// The leaves, the only states ever active: where the machine is.
+            #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+            #[repr(u32)]
+            enum Leaf {
+                #( #leaves, )*
+            }
+
+            impl Leaf {
+                const INITIAL: Leaf = Leaf::#initial;
+                /// The leaf as a [`State`].
+                const fn state(self) -> State {
+                    match self {
+                        #( Leaf::#leaves => State::#leaves, )*
+                    }
+                }
+                #of
+            }
+        }
+    }
+
     /// `en_*` / `ex_*`: a state's `$entry` or `$exit` list. An exception or an
     /// error skips the rest of the list; the transition goes on.
     fn entry_exit_fns(&self) -> TokenStream {
@@ -510,16 +564,21 @@ impl Gen<'_> {
         let exits = goto.exits.iter().map(|&s| self.exit_fn(s));
         let entries = goto.entries.iter().map(|&s| self.entry_fn(s));
         let leaf = self.state(goto.leaf);
+        // The write of the leaf comes last, after the entries (nothing they
+        // run reads it), as in internal rows: every transition then ends in
+        // the same store, which the compiler merges into one.
         quote! {
             #( self.#exits(ctx, r, t); )*
-            self.state = State::#leaf;
             #( self.#entries(ctx, r, t); )*
+            self.leaf = Leaf::#leaf;
             true
         }
     }
 
     /// `t0`, `t1`, ...: one per distinct transition; true when the machine
     /// moved (false for an internal row, or when the row's actions stopped).
+    /// Internal rows take the leaf they stay in (`stay`), as one such
+    /// function serves every leaf whose row it is.
     fn transition_fns(&self) -> TokenStream {
         let rt_trace = self.trace_path();
         let stop = quote!(return false;);
@@ -527,14 +586,27 @@ impl Gen<'_> {
             let Transition { list, goto } = tr;
             let name = format_ident!("t{}", i);
             let actions = self.action_list(&self.plan.lists[*list], &stop);
-            let tail = match goto {
-                None => quote!(false),
-                Some(goto) => self.goto_code(goto),
-            };
-            quote! {
-                #[inline] fn #name<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> bool {
-                    #actions
-                    #tail
+            match goto {
+                // An internal row writes back the leaf it stays in (`stay`,
+                // from the step arm), so that every transition ends in a
+                // write of the leaf: the compiler then merges the writes of
+                // all arms into one store of a value it often picks without
+                // a branch.
+                None => quote! {
+                    #[inline] fn #name<T: #rt_trace>(&mut self, stay: Leaf, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> bool {
+                        #actions
+                        self.leaf = stay;
+                        false
+                    }
+                },
+                Some(goto) => {
+                    let tail = self.goto_code(goto);
+                    quote! {
+                        #[inline] fn #name<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> bool {
+                            #actions
+                            #tail
+                        }
+                    }
                 }
             }
         });
@@ -547,29 +619,30 @@ impl Gen<'_> {
         let body = if self.m.events.is_empty() {
             quote!(match event {})
         } else {
-            let arms = self
-                .plan
-                .leaves
-                .iter()
-                .filter(|l| !l.arms.is_empty())
-                .map(|l| {
-                    let leaf = self.state(l.leaf);
-                    let inner = l.arms.iter().map(|(events, tr)| {
-                        let events = events.iter().map(|&e| &self.ids.events[e.index()]);
-                        let tr = format_ident!("t{}", *tr);
-                        quote!( #( Event::#events )|* => Some(self.#tr(ctx, r, t)), )
-                    });
-                    quote! {
-                        State::#leaf => match event {
-                            #( #inner )*
-                            _ => None,
-                        },
-                    }
+            let arms = self.plan.leaves.iter().map(|l| {
+                let leaf = self.state(l.leaf);
+                if l.arms.is_empty() {
+                    return quote!(Leaf::#leaf => None,);
+                }
+                let inner = l.arms.iter().map(|(events, tr)| {
+                    let events = events.iter().map(|&e| &self.ids.events[e.index()]);
+                    let stay = match self.plan.transitions[*tr].goto {
+                        None => quote!(Leaf::#leaf,),
+                        Some(_) => quote!(),
+                    };
+                    let tr = format_ident!("t{}", *tr);
+                    quote!( #( Event::#events )|* => Some(self.#tr(#stay ctx, r, t)), )
                 });
+                quote! {
+                    Leaf::#leaf => match event {
+                        #( #inner )*
+                        _ => None,
+                    },
+                }
+            });
             quote! {
-                match self.state {
+                match self.leaf {
                     #( #arms )*
-                    _ => None,
                 }
             }
         };
@@ -626,12 +699,13 @@ impl Gen<'_> {
         let exits = arms(|s| &s.exit, &|s| self.exit_fn(s));
         let entries = arms(|s| &s.entry, &|s| self.entry_fn(s));
         let travel = if exits.is_empty() && entries.is_empty() {
-            quote!(self.state = to;)
+            quote!(self.leaf = Leaf::of(to).unwrap_or(self.leaf);)
         } else {
             let max_depth = self.m.states.iter().map(|s| s.depth).max().unwrap_or(0) as usize + 1;
             quote! {
-                let domain = #rt::domain(self.state, to, State::parent);
-                let mut s = Some(self.state);
+                let from = self.leaf.state();
+                let domain = #rt::domain(from, to, State::parent);
+                let mut s = Some(from);
                 while s != domain {
                     let Some(x) = s else { break };
                     match x {
@@ -640,7 +714,7 @@ impl Gen<'_> {
                     }
                     s = x.parent();
                 }
-                self.state = to;
+                self.leaf = Leaf::of(to).unwrap_or(self.leaf);
                 let mut path = [to; #max_depth];
                 let mut n = 0;
                 let mut s = Some(to);
@@ -744,7 +818,7 @@ impl Gen<'_> {
             (
                 quote! {
                     /// The leaf active when the step began, which `Dialog-Call` pushes.
-                    call_leaf: State,
+                    call_leaf: Leaf,
                 },
                 quote!(call_leaf: from,),
             )
@@ -766,7 +840,10 @@ impl Gen<'_> {
         let init = self.init_fn();
         let ret = self.return_fns();
         let after = self.after_fn();
+        let leaf = self.leaf_enum();
         quote! {
+            #leaf
+
             type Ctx<'a, A> = #rt::Ctx<'a, Event, <A as Actions>::Payload>;
 
             /// One step's bookkeeping. A local of `dispatch`, not a field of
@@ -783,7 +860,7 @@ impl Gen<'_> {
 
             impl Run {
                 #[inline(always)]
-                fn new(from: State) -> Run {
+                fn new(from: Leaf) -> Run {
                     Run {
                         exc: None,
                         err: None,
@@ -801,7 +878,8 @@ impl Gen<'_> {
             /// with a generated `match`, allocates nothing.
             pub struct Machine<A: Actions> {
                 actions: A,
-                state: State,
+                /// The active leaf.
+                leaf: Leaf,
                 started: bool,
                 terminated: bool,
                 #stack_fields
@@ -812,7 +890,7 @@ impl Gen<'_> {
                 pub const fn new(actions: A) -> Self {
                     Machine {
                         actions,
-                        state: State::INITIAL,
+                        leaf: Leaf::INITIAL,
                         started: false,
                         terminated: false,
                         #stack_init
@@ -829,7 +907,7 @@ impl Gen<'_> {
                 }
                 /// The active leaf.
                 pub fn state(&self) -> State {
-                    self.state
+                    self.leaf.state()
                 }
                 #stack_api
 
@@ -843,13 +921,13 @@ impl Gen<'_> {
                 /// The start: the initial `$entry` lists, reported as the
                 /// `init` step.
                 #[inline] fn init_step<T: #rt_trace>(&mut self, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> #rt::Outcome {
-                    *r = Run::new(self.state);
+                    *r = Run::new(self.leaf);
                     self.init(ctx, r, t);
                     self.returns(ctx, r, t);
                     let step = #rt::Step {
                         event: None,
                         from: None,
-                        to: self.state.name(),
+                        to: self.leaf.state().name(),
                         outcome: #rt::Outcome::Init,
                     };
                     t.start_step(&step, r.exc.map(Event::name), r.err);
@@ -859,7 +937,7 @@ impl Gen<'_> {
                 /// Dispatch one event and report its step. Inlined into
                 /// `dispatch` (the common, unchained case) and into `chain`.
                 #[inline(always)] fn one<T: #rt_trace>(&mut self, e: Event, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> #rt::Outcome {
-                    let from = self.state;
+                    let from = self.leaf;
                     *r = Run::new(from);
                     ctx.begin(e);
                     let outcome = match self.step(e, ctx, r, t) {
@@ -881,8 +959,8 @@ impl Gen<'_> {
                     };
                     t.step(&#rt::Step {
                         event: Some(e.name()),
-                        from: Some(from.name()),
-                        to: self.state.name(),
+                        from: Some(from.state().name()),
+                        to: self.leaf.state().name(),
                         outcome,
                     });
                     outcome
@@ -920,8 +998,8 @@ impl Gen<'_> {
                         if count >= #limit {
                             t.step(&#rt::Step {
                                 event: Some(e.name()),
-                                from: Some(self.state.name()),
-                                to: self.state.name(),
+                                from: Some(self.leaf.state().name()),
+                                to: self.leaf.state().name(),
                                 outcome: #rt::Outcome::Error { message: #runaway },
                             });
                             result.error.get_or_insert(#runaway);
@@ -947,14 +1025,16 @@ impl Gen<'_> {
                     if !self.started {
                         #rt::StateMachine::start(self, payload, trace);
                     }
-                    if !self.terminated {
+                    // Only a dialog that can terminate reads the flag: the
+                    // compiler then keeps one copy of the caller's loop.
+                    if !(CAN_TERMINATE && self.terminated) {
                         return None;
                     }
                     let message = "the machine has terminated";
                     trace.step(&#rt::Step {
                         event: Some(event.name()),
-                        from: Some(self.state.name()),
-                        to: self.state.name(),
+                        from: Some(self.leaf.state().name()),
+                        to: self.leaf.state().name(),
                         outcome: #rt::Outcome::Error { message },
                     });
                     Some(#rt::Dispatched {
@@ -984,7 +1064,7 @@ impl Gen<'_> {
                     }
                     self.started = true;
                     let mut ctx = #rt::Ctx::new(None, payload);
-                    let mut r = Run::new(self.state);
+                    let mut r = Run::new(self.leaf);
                     let outcome = self.init_step(&mut ctx, &mut r, trace);
                     self.finish(outcome, &mut ctx, &mut r, trace)
                 }
@@ -997,13 +1077,13 @@ impl Gen<'_> {
                         }
                     }
                     let mut ctx = #rt::Ctx::new(Some(event), payload);
-                    let mut r = Run::new(self.state);
+                    let mut r = Run::new(self.leaf);
                     let outcome = self.one(event, &mut ctx, &mut r, trace);
                     self.finish(outcome, &mut ctx, &mut r, trace)
                 }
 
                 fn state(&self) -> State {
-                    self.state
+                    self.leaf.state()
                 }
 
                 fn is_terminated(&self) -> bool {

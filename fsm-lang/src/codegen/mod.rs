@@ -53,13 +53,15 @@
 //! [`plan`] decides at generation time, for every (active leaf, event) pair,
 //! which row runs and exactly which `$exit` and `$entry` lists the transition
 //! runs (BRIEF §3.2 domains). The generated `step` is a `match` on the leaf and
-//! the event that calls one straight-line function per distinct transition.
+//! the event that calls one straight-line function per distinct transition;
+//! the machine keeps the active leaf in a private enum of the leaves alone,
+//! so that `match` is a dense jump table.
 //! Nothing is allocated, nothing is looked up, there is no `dyn` and no lock;
 //! the `Dialog-Call` stack is a fixed array of 20 states. Only `Dialog-Return`,
 //! whose target comes off the stack, walks the parent table at run time.
 //! A step's bookkeeping (exceptions, errors, the return target) is a local of
 //! `dispatch`, so an event whose actions raise nothing costs the `match`, the
-//! action calls and a state write; chained events run out of line.
+//! action calls and a write of the leaf; chained events run out of line.
 //!
 //! # Snapshot testing
 //!
