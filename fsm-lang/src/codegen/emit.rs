@@ -492,8 +492,9 @@ impl Gen<'_> {
     /// `Leaf`: the machine's private record of the active state. Only leaves
     /// are ever active, so numbering just them, densely from 0, makes
     /// `step`'s `match` a jump table without a range check or a default arm.
-    /// `u32` rather than a byte: a byte write would merge into the old value
-    /// of its register, tying one event's write to the last one's read.
+    /// A machine word (`usize`) rather than a byte: the jump table is then
+    /// indexed by the register as it is, with no widening per event, and a
+    /// write of the leaf never merges into the register's old value.
     fn leaf_enum(&self) -> TokenStream {
         let leaves: Vec<&Ident> = self
             .plan
@@ -519,7 +520,7 @@ impl Gen<'_> {
         quote! {
             /// The leaves, the only states ever active: where the machine is.
             #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-            #[repr(u32)]
+            #[repr(usize)]
             enum Leaf {
                 #( #leaves, )*
             }
