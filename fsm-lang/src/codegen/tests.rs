@@ -232,3 +232,62 @@ fn module_names_are_snake_case_stems() {
     );
     assert_eq!(module_name(Path::new("type.fsm")), "type");
 }
+
+/// The items of the generated module.
+fn module_items(m: &Machine) -> Vec<syn::Item> {
+    let file: syn::File = syn::parse2(generate(m, &GenOptions::new("nested"))).unwrap();
+    match file.items.into_iter().next() {
+        Some(syn::Item::Mod(module)) => module.content.map(|(_, items)| items).unwrap_or_default(),
+        other => panic!("expected the module, got {other:?}"),
+    }
+}
+
+#[test]
+fn the_machine_records_its_leaf_in_an_enum_of_the_leaves_alone() {
+    let items = module_items(&nested());
+    let leaf = items
+        .iter()
+        .find_map(|i| match i {
+            syn::Item::Enum(e) if e.ident == "Leaf" => Some(e),
+            _ => None,
+        })
+        .expect("a Leaf enum");
+    let variants: Vec<String> = leaf.variants.iter().map(|v| v.ident.to_string()).collect();
+    // Top and Mid are composites, never active: the step's `match` on the
+    // leaf then needs no default arm.
+    assert_eq!(variants, ["LeafA", "LeafB", "LeafC", "Other", "Defaults"]);
+}
+
+#[test]
+fn every_transition_ends_in_the_write_of_the_leaf() {
+    use quote::ToTokens;
+    let items = module_items(&nested());
+    let methods: Vec<&syn::ImplItemFn> = items
+        .iter()
+        .filter_map(|i| match i {
+            syn::Item::Impl(im) if im.trait_.is_none() => Some(im),
+            _ => None,
+        })
+        .flat_map(|im| im.items.iter())
+        .filter_map(|i| match i {
+            syn::ImplItem::Fn(f) => Some(f),
+            _ => None,
+        })
+        .filter(|f| {
+            let name = f.sig.ident.to_string();
+            name.len() > 1 && name.starts_with('t') && name[1..].bytes().all(|b| b.is_ascii_digit())
+        })
+        .collect();
+    assert!(methods.len() >= 5, "{}", methods.len());
+    for f in methods {
+        // The last statement before the `moved` result writes the leaf, so
+        // the compiler can merge the writes of every arm into one store.
+        let stmts = &f.block.stmts;
+        let write = stmts[stmts.len() - 2].to_token_stream().to_string();
+        assert!(
+            write.starts_with("self . leaf ="),
+            "{}: {write}",
+            f.sig.ident
+        );
+    }
+}
