@@ -6,6 +6,13 @@
 //!
 //! Every implementation counts the same action calls, so each does the same
 //! work per event; `cargo bench -p integration-tests --bench dispatch`.
+//!
+//! The machines are in `dispatch/machines.rs`, shared with
+//! `examples/dispatch_probe.rs`, which counts instructions per event under
+//! callgrind and times each loop at several placements in memory: at these
+//! few nanoseconds per event, where a loop happens to land in a given build
+//! moves every crate's figure between two levels (about 1.0 and 1.3 ns on
+//! the development machine), so one run of this benchmark is one draw.
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 
@@ -20,33 +27,39 @@ fn bench(c: &mut Criterion) {
     let events = events();
 
     // Same work everywhere: check the counters agree before timing.
-    let flat = ours::run_flat(&mut ours::flat_machine(), &events);
-    assert_eq!(flat, sg::flat::run(&mut sg::flat::machine(), &events));
-    assert_eq!(flat, ml::flat::run(&mut ml::flat::machine(), &events));
-    let nested = ours::run_nested(&mut ours::nested_machine(), &events);
-    assert_eq!(nested, sg::nested::run(&mut sg::nested::machine(), &events));
-    assert_eq!(nested, ml::nested::run(&mut ml::nested::machine(), &events));
+    let flat = ours::run_flat::<0>(&mut ours::flat_machine(), &events);
+    assert_eq!(flat, sg::flat::run::<0>(&mut sg::flat::machine(), &events));
+    assert_eq!(flat, ml::flat::run::<0>(&mut ml::flat::machine(), &events));
+    let nested = ours::run_nested::<0>(&mut ours::nested_machine(), &events);
+    assert_eq!(
+        nested,
+        sg::nested::run::<0>(&mut sg::nested::machine(), &events)
+    );
+    assert_eq!(
+        nested,
+        ml::nested::run::<0>(&mut ml::nested::machine(), &events)
+    );
 
     let mut g = c.benchmark_group("flat");
     g.throughput(Throughput::Elements(BATCH as u64));
     g.bench_function("fsm-macros", |b| {
         b.iter_batched_ref(
             ours::flat_machine,
-            |m| ours::run_flat(m, &events),
+            |m| ours::run_flat::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });
     g.bench_function("statig", |b| {
         b.iter_batched_ref(
             sg::flat::machine,
-            |m| sg::flat::run(m, &events),
+            |m| sg::flat::run::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });
     g.bench_function("smlang", |b| {
         b.iter_batched_ref(
             ml::flat::machine,
-            |m| ml::flat::run(m, &events),
+            |m| ml::flat::run::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });
@@ -57,21 +70,21 @@ fn bench(c: &mut Criterion) {
     g.bench_function("fsm-macros", |b| {
         b.iter_batched_ref(
             ours::nested_machine,
-            |m| ours::run_nested(m, &events),
+            |m| ours::run_nested::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });
     g.bench_function("statig", |b| {
         b.iter_batched_ref(
             sg::nested::machine,
-            |m| sg::nested::run(m, &events),
+            |m| sg::nested::run::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });
     g.bench_function("smlang", |b| {
         b.iter_batched_ref(
             ml::nested::machine,
-            |m| ml::nested::run(m, &events),
+            |m| ml::nested::run::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });

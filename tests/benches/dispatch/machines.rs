@@ -3,9 +3,25 @@
 //! same flat ring and three-level hierarchy written with this crate's
 //! `machine!`, with statig 0.4 and with smlang 0.8, each behind a
 //! `#[inline(never)]` `run` that feeds one batch of events the same way.
+//!
+//! Each `run` takes a `PAD` parameter, [`pad`]'s count of volatile stores
+//! before its loop; the benchmark uses 0 (no padding at all).
 
 use criterion::black_box;
 use runtime::machine::{ActionResult, Ctx, StateMachine};
+
+/// `PAD` volatile stores: in front of a `run` loop they move it in memory
+/// without touching it. On x86 the loops here run at one of two speeds
+/// (about 3 or 4 cycles per event) depending on where the loop's hot block
+/// falls relative to 64-byte boundaries, which any change to the binary
+/// reshuffles; `examples/dispatch_probe.rs placements` times each `run` at
+/// several placements so that comparisons do not rest on one layout.
+#[inline(always)]
+pub fn pad<const PAD: usize>() {
+    for _ in 0..PAD {
+        black_box(0u8);
+    }
+}
 
 /// Events per measured batch.
 pub const BATCH: usize = 1024;
@@ -68,7 +84,8 @@ pub mod ours {
     }
 
     #[inline(never)]
-    pub fn run_flat(m: &mut flat::Machine<Counters>, events: &[bool]) -> u64 {
+    pub fn run_flat<const PAD: usize>(m: &mut flat::Machine<Counters>, events: &[bool]) -> u64 {
+        pad::<PAD>();
         for &next in events {
             let e = if next {
                 flat::Event::Next
@@ -87,7 +104,8 @@ pub mod ours {
     }
 
     #[inline(never)]
-    pub fn run_nested(m: &mut nested::Machine<Counters>, events: &[bool]) -> u64 {
+    pub fn run_nested<const PAD: usize>(m: &mut nested::Machine<Counters>, events: &[bool]) -> u64 {
+        pad::<PAD>();
         for &next in events {
             let e = if next {
                 nested::Event::Next
@@ -102,7 +120,7 @@ pub mod ours {
 
 pub mod with_statig {
     pub mod flat {
-        use super::super::black_box;
+        use super::super::{black_box, pad};
         use crate::machines::Counters;
         use statig::prelude::*;
 
@@ -120,7 +138,8 @@ pub mod with_statig {
         }
 
         #[inline(never)]
-        pub fn run(m: &mut Machine, events: &[bool]) -> u64 {
+        pub fn run<const PAD: usize>(m: &mut Machine, events: &[bool]) -> u64 {
+            pad::<PAD>();
             for &n in events {
                 m.handle(&black_box(if n { Event::Next } else { Event::Ping }));
             }
@@ -165,7 +184,7 @@ pub mod with_statig {
     }
 
     pub mod nested {
-        use super::super::black_box;
+        use super::super::{black_box, pad};
         use statig::prelude::*;
 
         pub type Machine = statig::blocking::StateMachine<Hsm>;
@@ -177,7 +196,8 @@ pub mod with_statig {
         }
 
         #[inline(never)]
-        pub fn run(m: &mut Machine, events: &[bool]) -> u64 {
+        pub fn run<const PAD: usize>(m: &mut Machine, events: &[bool]) -> u64 {
+            pad::<PAD>();
             for &n in events {
                 m.handle(&black_box(if n { Event::Next } else { Event::Tick }));
             }
@@ -270,7 +290,7 @@ pub mod with_statig {
 
 pub mod with_smlang {
     pub mod flat {
-        use super::super::black_box;
+        use super::super::{black_box, pad};
         use smlang::statemachine;
 
         statemachine! {
@@ -291,7 +311,8 @@ pub mod with_smlang {
         }
 
         #[inline(never)]
-        pub fn run(m: &mut StateMachine<Context>, events: &[bool]) -> u64 {
+        pub fn run<const PAD: usize>(m: &mut StateMachine<Context>, events: &[bool]) -> u64 {
+            pad::<PAD>();
             for &n in events {
                 let _ = m.process_event(black_box(if n { Events::Next } else { Events::Ping }));
             }
@@ -307,7 +328,7 @@ pub mod with_smlang {
     }
 
     pub mod nested {
-        use super::super::black_box;
+        use super::super::{black_box, pad};
         use smlang::statemachine;
 
         statemachine! {
@@ -325,7 +346,8 @@ pub mod with_smlang {
         }
 
         #[inline(never)]
-        pub fn run(m: &mut StateMachine<Context>, events: &[bool]) -> u64 {
+        pub fn run<const PAD: usize>(m: &mut StateMachine<Context>, events: &[bool]) -> u64 {
+            pad::<PAD>();
             for &n in events {
                 let _ = m.process_event(black_box(if n { Events::Next } else { Events::Tick }));
             }
