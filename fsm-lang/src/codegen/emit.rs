@@ -11,7 +11,8 @@
 //!   (`t0`, `t1`, ... straight-line action calls, then the precomputed exit
 //!   and entry calls, then the write of the leaf), one per state with
 //!   `$entry` / `$exit` actions (`en_*`, `ex_*`), `step` (a `match` from
-//!   (leaf, event) to a transition), `one`
+//!   (leaf, event) to a transition; events every leaf handles alike first,
+//!   on the event alone, through `on_*` for moves), `one`
 //!   (a step and its trace record), `finish` (done, or on to `chain`: the
 //!   next and exception events, the runaway bound) and `before` (starting,
 //!   or refusing events once terminated);
@@ -34,7 +35,7 @@
 
 use super::GenOptions;
 use super::names::{camel, ident, snake, unique};
-use super::plan::{Goto, Plan, Transition};
+use super::plan::{Goto, Plan, Transition, Uniform};
 use crate::model::{ActionId, Builtin, Machine, StateId};
 use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote, quote_spanned};
@@ -51,6 +52,8 @@ struct Idents {
     actions: Vec<Option<Ident>>,
     /// Lower-case state identifiers for method names (`en_*`, `ex_*`).
     state_fns: Vec<String>,
+    /// `on_*`: the methods of events every leaf handles alike with a move.
+    event_fns: Vec<String>,
 }
 
 impl Idents {
@@ -80,11 +83,18 @@ impl Idents {
             })
             .collect();
         let state_fns = unique(m.states.iter().map(|s| snake(&s.name.text)), &[]);
+        let event_fns = unique(
+            m.events
+                .iter()
+                .map(|e| format!("on_{}", snake(&e.name.text))),
+            &[],
+        );
         Idents {
             states,
             events,
             actions,
             state_fns,
+            event_fns,
         }
     }
 }
@@ -583,7 +593,8 @@ impl Gen<'_> {
     fn transition_fns(&self) -> TokenStream {
         let rt_trace = self.trace_path();
         let stop = quote!(return false;);
-        let fns = self.plan.transitions.iter().enumerate().map(|(i, tr)| {
+        let used = self.used_transitions();
+        let fns = self.plan.transitions.iter().enumerate().filter(|(i, _)| used[*i]).map(|(i, tr)| {
             let Transition { list, goto } = tr;
             let name = format_ident!("t{}", i);
             let actions = self.action_list(&self.plan.lists[*list], &stop);
@@ -611,22 +622,103 @@ impl Gen<'_> {
                 }
             }
         });
-        quote!( #( #fns )* )
+        // `on_*`: an event every leaf handles with the same actions and a
+        // move without exits or entries; `step` looks up where it goes.
+        let moves = self.plan.uniform.iter().enumerate().filter_map(|(e, u)| {
+            let Some(Uniform::Move { list, .. }) = u else {
+                return None;
+            };
+            let name = format_ident!("{}", self.ids.event_fns[e]);
+            let actions = self.action_list(&self.plan.lists[*list], &stop);
+            Some(quote! {
+                #[inline] fn #name<T: #rt_trace>(&mut self, to: Leaf, ctx: &mut Ctx<'_, A>, r: &mut Run, t: &mut T) -> bool {
+                    #actions
+                    self.leaf = to;
+                    true
+                }
+            })
+        });
+        quote!( #( #fns )* #( #moves )* )
+    }
+
+    /// Which of the plan's transitions `step` calls: not those of events
+    /// dispatched as [`Uniform`] moves.
+    fn used_transitions(&self) -> Vec<bool> {
+        let mut used = vec![false; self.plan.transitions.len()];
+        for l in &self.plan.leaves {
+            for (events, tr) in &l.arms {
+                if events
+                    .iter()
+                    .any(|e| self.plan.uniform[e.index()].is_none())
+                {
+                    used[*tr] = true;
+                }
+            }
+        }
+        for u in self.plan.uniform.iter().flatten() {
+            if let Uniform::Stay(tr) = u {
+                used[*tr] = true;
+            }
+        }
+        used
     }
 
     /// `step`: the (leaf, event) -> transition `match`; `None` when unhandled.
+    /// Events every leaf handles alike ([`Uniform`]) come first, matched on
+    /// the event alone: their dispatch is the actions and a lookup of the
+    /// next leaf, which the compiler makes a table, with no jump on the leaf.
     fn step_fn(&self) -> TokenStream {
         let rt_trace = self.trace_path();
         let body = if self.m.events.is_empty() {
             quote!(match event {})
         } else {
-            let arms = self.plan.leaves.iter().map(|l| {
+            let uniform: Vec<TokenStream> = self
+                .plan
+                .uniform
+                .iter()
+                .enumerate()
+                .filter_map(|(e, u)| {
+                    let event = &self.ids.events[e];
+                    match u.as_ref()? {
+                        Uniform::Stay(tr) => {
+                            let tr = format_ident!("t{}", *tr);
+                            Some(quote!(Event::#event => Some(self.#tr(self.leaf, ctx, r, t)),))
+                        }
+                        Uniform::Move { to, .. } => {
+                            let name = format_ident!("{}", self.ids.event_fns[e]);
+                            let from = self.plan.leaves.iter().map(|l| self.state(l.leaf));
+                            let to = to.iter().map(|&s| self.state(s));
+                            Some(quote! {
+                                Event::#event => {
+                                    let to = match self.leaf {
+                                        #( Leaf::#from => Leaf::#to, )*
+                                    };
+                                    Some(self.#name(to, ctx, r, t))
+                                }
+                            })
+                        }
+                    }
+                })
+                .collect();
+            let by_leaf = self.plan.leaves.iter().map(|l| {
                 let leaf = self.state(l.leaf);
-                if l.arms.is_empty() {
+                let arms: Vec<(Vec<&Ident>, usize)> = l
+                    .arms
+                    .iter()
+                    .map(|(events, tr)| {
+                        let events: Vec<&Ident> = events
+                            .iter()
+                            .filter(|e| self.plan.uniform[e.index()].is_none())
+                            .map(|&e| &self.ids.events[e.index()])
+                            .collect();
+                        (events, *tr)
+                    })
+                    .filter(|(events, _)| !events.is_empty())
+                    .collect();
+                if arms.is_empty() {
                     return quote!(Leaf::#leaf => None,);
                 }
-                let inner = l.arms.iter().map(|(events, tr)| {
-                    let events = events.iter().map(|&e| &self.ids.events[e.index()]);
+                let inner = arms.iter().map(|(events, tr)| {
                     let stay = match self.plan.transitions[*tr].goto {
                         None => quote!(Leaf::#leaf,),
                         Some(_) => quote!(),
@@ -641,9 +733,32 @@ impl Gen<'_> {
                     },
                 }
             });
-            quote! {
+            let by_leaf = quote! {
                 match self.leaf {
-                    #( #arms )*
+                    #( #by_leaf )*
+                }
+            };
+            let all_uniform = self
+                .plan
+                .leaves
+                .iter()
+                .flat_map(|l| l.arms.iter().flat_map(|(events, _)| events))
+                .all(|e| self.plan.uniform[e.index()].is_some());
+            if uniform.is_empty() {
+                by_leaf
+            } else if all_uniform {
+                quote! {
+                    match event {
+                        #( #uniform )*
+                        _ => None,
+                    }
+                }
+            } else {
+                quote! {
+                    match event {
+                        #( #uniform )*
+                        _ => #by_leaf,
+                    }
                 }
             }
         };

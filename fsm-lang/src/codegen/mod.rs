@@ -55,7 +55,10 @@
 //! runs (BRIEF §3.2 domains). The generated `step` is a `match` on the leaf and
 //! the event that calls one straight-line function per distinct transition;
 //! the machine keeps the active leaf in a private enum of the leaves alone,
-//! so that `match` is a dense jump table.
+//! so that `match` is a dense jump table. An event every leaf handles alike
+//! (the same row actions, no `$exit` or `$entry` actions on the way: an
+//! `Exception` row of `Defaults`, a ring of moves) is matched on the event
+//! alone, its next leaf looked up in a table.
 //! Nothing is allocated, nothing is looked up, there is no `dyn` and no lock;
 //! the `Dialog-Call` stack is a fixed array of 20 states. Only `Dialog-Return`,
 //! whose target comes off the stack, walks the parent table at run time.

@@ -6,9 +6,10 @@
 //! (BRIEF §3.2). So is the transition's domain, hence the exact list of states
 //! exited and entered. The generator turns each distinct (row actions, exits,
 //! entries, final leaf) combination into one straight-line block, and the
-//! dispatch into a `match` from (leaf, event) to that block. At run time
-//! nothing is searched; only `Dialog-Return`, whose target comes off the stack,
-//! walks the state tree.
+//! dispatch into a `match` from (leaf, event) to that block; an event that
+//! every leaf handles alike ([`Uniform`]) needs no branch on the leaf at all.
+//! At run time nothing is searched; only `Dialog-Return`, whose target comes
+//! off the stack, walks the state tree.
 
 use crate::model::{ActionId, EventId, Machine, Row, StateId, Target};
 use std::collections::BTreeMap;
@@ -27,6 +28,23 @@ pub struct Plan {
     pub init_path: Vec<StateId>,
     /// The leaf the machine starts in.
     pub init_leaf: StateId,
+    /// For every event (in id order), whether every leaf handles it alike.
+    pub uniform: Vec<Option<Uniform>>,
+}
+
+/// An event every leaf handles alike: the same row actions, and either no
+/// move or a move with no `$exit` or `$entry` actions on the way. Such an
+/// event needs no branch on the leaf: the actions, then the next leaf looked
+/// up (or kept).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Uniform {
+    /// Every leaf runs this internal transition (an index into
+    /// [`Plan::transitions`]).
+    Stay(usize),
+    /// Every leaf runs the row actions `list` (an index into
+    /// [`Plan::lists`]) and moves to its entry of `to` (in the order of
+    /// [`Plan::leaves`]).
+    Move { list: usize, to: Vec<StateId> },
 }
 
 /// What one leaf does with each event it (or an ancestor, or `Defaults`) handles.
@@ -185,12 +203,50 @@ impl Plan {
 
         let init_leaf = machine.initial_leaf(machine.initial);
         let init_path = entry_path(machine, None, machine.initial, true);
+        let uniform = machine
+            .event_ids()
+            .map(|e| uniform(&leaf_plans, &transitions, e))
+            .collect();
         Plan {
             leaves: leaf_plans,
             transitions,
             lists,
             init_path,
             init_leaf,
+            uniform,
         }
     }
+}
+
+/// Whether every leaf handles `event` alike (see [`Uniform`]).
+fn uniform(leaves: &[LeafDispatch], transitions: &[Transition], event: EventId) -> Option<Uniform> {
+    let used: Vec<usize> = leaves
+        .iter()
+        .map(|l| {
+            l.arms
+                .iter()
+                .find(|(events, _)| events.contains(&event))
+                .map(|&(_, t)| t)
+        })
+        .collect::<Option<_>>()?;
+    let first = transitions.get(*used.first()?)?;
+    if used.iter().any(|&t| {
+        transitions[t].list != first.list || transitions[t].goto.is_some() != first.goto.is_some()
+    }) {
+        return None;
+    }
+    if first.goto.is_none() {
+        return Some(Uniform::Stay(used[0]));
+    }
+    let to = used
+        .iter()
+        .map(|&t| match &transitions[t].goto {
+            Some(g) if g.exits.is_empty() && g.entries.is_empty() => Some(g.leaf),
+            _ => None,
+        })
+        .collect::<Option<_>>()?;
+    Some(Uniform::Move {
+        list: first.list,
+        to,
+    })
 }

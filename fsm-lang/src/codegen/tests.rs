@@ -1,6 +1,6 @@
 //! Unit tests of the plan and the emitter on models built in code.
 
-use super::plan::{Plan, domain, entry_path, exit_path, resolve};
+use super::plan::{Plan, Uniform, domain, entry_path, exit_path, resolve};
 use super::*;
 use crate::model::*;
 use crate::span::Span;
@@ -290,4 +290,68 @@ fn every_transition_ends_in_the_write_of_the_leaf() {
             f.sig.ident
         );
     }
+}
+
+/// A ring A -> B -> C -> D -> A on Next (the same actions everywhere),
+/// Poke internal everywhere, Jump moving everywhere into D but with other
+/// actions from A, Only handled by A.
+fn ring() -> Machine {
+    build(
+        &[("A", None), ("B", None), ("C", None), ("D", None)],
+        &[
+            ("A", "Next", "B", &["Step"]),
+            ("B", "Next", "C", &["Step"]),
+            ("C", "Next", "D", &["Step"]),
+            ("D", "Next", "A", &["Step"]),
+            ("A", "Poke", "", &["Count"]),
+            ("B", "Poke", "", &["Count"]),
+            ("C", "Poke", "", &["Count"]),
+            ("D", "Poke", "", &["Count"]),
+            ("A", "Jump", "D", &["Leap"]),
+            ("B", "Jump", "D", &[]),
+            ("C", "Jump", "D", &[]),
+            ("D", "Jump", "D", &[]),
+            ("A", "Only", "B", &[]),
+        ],
+        &[],
+        &[],
+    )
+}
+
+#[test]
+fn events_every_leaf_handles_alike_are_uniform() {
+    let m = ring();
+    let plan = Plan::new(&m);
+    let uniform = |e: &str| plan.uniform[m.find_event(e).unwrap().index()].clone();
+    let ids: Vec<StateId> = ["B", "C", "D", "A"].iter().map(|s| id(&m, s)).collect();
+    assert!(matches!(uniform("Next"), Some(Uniform::Move { to, .. }) if to == ids));
+    assert!(matches!(uniform("Poke"), Some(Uniform::Stay(_))));
+    assert_eq!(uniform("Jump"), None);
+    assert_eq!(uniform("Only"), None);
+    // B's `$entry` runs on the way from A: the leaf decides more than the
+    // target.
+    let m = build(
+        &[("A", None), ("B", None)],
+        &[("A", "Next", "B", &[]), ("B", "Next", "A", &[])],
+        &[("B", &["Enter-B"])],
+        &[],
+    );
+    assert_eq!(Plan::new(&m).uniform, [None]);
+    // The nested fixture: Ping runs Reply-Ok from Defaults in every leaf.
+    let m = nested();
+    let plan = Plan::new(&m);
+    let ping = m.find_event("Ping").unwrap();
+    assert!(matches!(plan.uniform[ping.index()], Some(Uniform::Stay(_))));
+    assert_eq!(plan.uniform[m.find_event("Go").unwrap().index()], None);
+}
+
+#[test]
+fn uniform_moves_look_the_next_leaf_up_and_drop_the_per_leaf_transitions() {
+    let text = expand_machine(&ring(), &GenOptions::new("ring")).unwrap();
+    assert!(text.contains("fn on_next<"), "{text}");
+    assert!(text.contains("Event::Poke => Some(self.t"), "{text}");
+    // Next's four per-leaf transitions are not generated; Poke's one,
+    // Jump's two (A's, and the others') and Only's one are.
+    let transitions = text.matches("        fn t").count();
+    assert_eq!(transitions, 4, "{text}");
 }
