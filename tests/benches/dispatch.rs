@@ -11,8 +11,9 @@
 //! `examples/dispatch_probe.rs`, which counts instructions per event under
 //! callgrind and times each loop at several placements in memory: at these
 //! few nanoseconds per event, where a loop happens to land in a given build
-//! moves every crate's figure between two levels (about 1.0 and 1.3 ns on
-//! the development machine), so one run of this benchmark is one draw.
+//! can move a figure by a third (a jump-table loop between about 1.0 and
+//! 1.3 ns per event on the development machine), so one run of this
+//! benchmark is one draw of the layout.
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 

@@ -11,11 +11,12 @@ use criterion::black_box;
 use runtime::machine::{ActionResult, Ctx, StateMachine};
 
 /// `PAD` volatile stores: in front of a `run` loop they move it in memory
-/// without touching it. On x86 the loops here run at one of two speeds
-/// (about 3 or 4 cycles per event) depending on where the loop's hot block
-/// falls relative to 64-byte boundaries, which any change to the binary
-/// reshuffles; `examples/dispatch_probe.rs placements` times each `run` at
-/// several placements so that comparisons do not rest on one layout.
+/// without touching it. On x86 a loop that dispatches through a jump table
+/// runs at one of two speeds (about 3 or 4 cycles per event) depending on
+/// whether its hot block straddles a 64-byte boundary, which any change to
+/// the binary reshuffles; `examples/dispatch_probe.rs placements` times each
+/// `run` at several placements so that comparisons do not rest on one
+/// layout.
 #[inline(always)]
 pub fn pad<const PAD: usize>() {
     for _ in 0..PAD {
