@@ -6,362 +6,21 @@
 //!
 //! Every implementation counts the same action calls, so each does the same
 //! work per event; `cargo bench -p integration-tests --bench dispatch`.
+//!
+//! The machines are in `dispatch/machines.rs`, shared with
+//! `examples/dispatch_probe.rs`, which counts instructions per event under
+//! callgrind and times each loop at several placements in memory: at these
+//! few nanoseconds per event, where a loop happens to land in a given build
+//! can move a figure by a third (a jump-table loop between about 1.0 and
+//! 1.3 ns per event on the development machine), so one run of this
+//! benchmark is one draw of the layout.
 
-use criterion::{BatchSize, Criterion, Throughput, black_box, criterion_group, criterion_main};
-use runtime::machine::{ActionResult, Ctx, StateMachine};
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 
-/// Events per measured batch.
-const BATCH: usize = 1024;
+#[path = "dispatch/machines.rs"]
+mod machines;
 
-/// The event pattern both machines get: mostly transitions, some internal
-/// events (`true` = Next, `false` = Ping / Tick).
-const PATTERN: [bool; 8] = [true, true, false, true, false, true, true, false];
-
-fn events() -> Vec<bool> {
-    (0..BATCH).map(|i| PATTERN[i % PATTERN.len()]).collect()
-}
-
-#[derive(Default)]
-struct Counters {
-    count: u64,
-    enter: u64,
-    leave: u64,
-}
-
-impl Counters {
-    fn total(&self) -> u64 {
-        self.count + self.enter + self.leave
-    }
-}
-
-mod ours {
-    use super::*;
-
-    fsm_macros::machine!("benches/fsm/flat.fsm");
-    fsm_macros::machine!("benches/fsm/nested.fsm");
-
-    impl flat::Actions for Counters {
-        type Payload = ();
-        fn count(&mut self, _: &mut Ctx<'_, flat::Event, ()>) -> ActionResult {
-            self.count += 1;
-            Ok(())
-        }
-    }
-
-    impl nested::Actions for Counters {
-        type Payload = ();
-        fn enter(&mut self, _: &mut Ctx<'_, nested::Event, ()>) -> ActionResult {
-            self.enter += 1;
-            Ok(())
-        }
-        fn count(&mut self, _: &mut Ctx<'_, nested::Event, ()>) -> ActionResult {
-            self.count += 1;
-            Ok(())
-        }
-        fn leave(&mut self, _: &mut Ctx<'_, nested::Event, ()>) -> ActionResult {
-            self.leave += 1;
-            Ok(())
-        }
-    }
-
-    pub fn flat_machine() -> flat::Machine<Counters> {
-        let mut m = flat::Machine::new(Counters::default());
-        m.start(&(), &mut ());
-        m
-    }
-
-    #[inline(never)]
-    pub fn run_flat(m: &mut flat::Machine<Counters>, events: &[bool]) -> u64 {
-        for &next in events {
-            let e = if next {
-                flat::Event::Next
-            } else {
-                flat::Event::Ping
-            };
-            m.dispatch(black_box(e), &(), &mut ());
-        }
-        m.actions().total()
-    }
-
-    pub fn nested_machine() -> nested::Machine<Counters> {
-        let mut m = nested::Machine::new(Counters::default());
-        m.start(&(), &mut ());
-        m
-    }
-
-    #[inline(never)]
-    pub fn run_nested(m: &mut nested::Machine<Counters>, events: &[bool]) -> u64 {
-        for &next in events {
-            let e = if next {
-                nested::Event::Next
-            } else {
-                nested::Event::Tick
-            };
-            m.dispatch(black_box(e), &(), &mut ());
-        }
-        m.actions().total()
-    }
-}
-
-mod with_statig {
-    pub mod flat {
-        use super::super::Counters;
-        use criterion::black_box;
-        use statig::prelude::*;
-
-        pub enum Event {
-            Next,
-            Ping,
-        }
-
-        pub type Machine = statig::blocking::StateMachine<Counters>;
-
-        pub fn machine() -> Machine {
-            let mut m = Counters::default().state_machine();
-            m.init();
-            m
-        }
-
-        #[inline(never)]
-        pub fn run(m: &mut Machine, events: &[bool]) -> u64 {
-            for &n in events {
-                m.handle(&black_box(if n { Event::Next } else { Event::Ping }));
-            }
-            m.inner().total()
-        }
-
-        #[state_machine(initial = "State::a()")]
-        impl Counters {
-            #[state]
-            fn a(&mut self, event: &Event) -> Outcome<State> {
-                self.count += 1;
-                match event {
-                    Event::Next => Transition(State::b()),
-                    Event::Ping => Handled,
-                }
-            }
-            #[state]
-            fn b(&mut self, event: &Event) -> Outcome<State> {
-                self.count += 1;
-                match event {
-                    Event::Next => Transition(State::c()),
-                    Event::Ping => Handled,
-                }
-            }
-            #[state]
-            fn c(&mut self, event: &Event) -> Outcome<State> {
-                self.count += 1;
-                match event {
-                    Event::Next => Transition(State::d()),
-                    Event::Ping => Handled,
-                }
-            }
-            #[state]
-            fn d(&mut self, event: &Event) -> Outcome<State> {
-                self.count += 1;
-                match event {
-                    Event::Next => Transition(State::a()),
-                    Event::Ping => Handled,
-                }
-            }
-        }
-    }
-
-    pub mod nested {
-        use criterion::black_box;
-        use statig::prelude::*;
-
-        pub type Machine = statig::blocking::StateMachine<Hsm>;
-
-        pub fn machine() -> Machine {
-            let mut m = Hsm::default().state_machine();
-            m.init();
-            m
-        }
-
-        #[inline(never)]
-        pub fn run(m: &mut Machine, events: &[bool]) -> u64 {
-            for &n in events {
-                m.handle(&black_box(if n { Event::Next } else { Event::Tick }));
-            }
-            m.inner().0.total()
-        }
-
-        /// statig implements its machine on the shared-storage type; a second
-        /// machine needs a second type.
-        #[derive(Default)]
-        pub struct Hsm(pub super::super::Counters);
-
-        pub enum Event {
-            Next,
-            Tick,
-        }
-
-        #[state_machine(initial = "State::l1()")]
-        impl Hsm {
-            #[state(superstate = "left")]
-            fn l1(&mut self, event: &Event) -> Outcome<State> {
-                match event {
-                    Event::Next => {
-                        self.0.count += 1;
-                        Transition(State::l2())
-                    }
-                    _ => Super,
-                }
-            }
-            #[state(superstate = "left")]
-            fn l2(&mut self, event: &Event) -> Outcome<State> {
-                match event {
-                    Event::Next => {
-                        self.0.count += 1;
-                        Transition(State::r1())
-                    }
-                    _ => Super,
-                }
-            }
-            #[state(superstate = "right")]
-            fn r1(&mut self, event: &Event) -> Outcome<State> {
-                match event {
-                    Event::Next => {
-                        self.0.count += 1;
-                        Transition(State::r2())
-                    }
-                    _ => Super,
-                }
-            }
-            #[state(superstate = "right")]
-            fn r2(&mut self, event: &Event) -> Outcome<State> {
-                match event {
-                    Event::Next => {
-                        self.0.count += 1;
-                        Transition(State::l1())
-                    }
-                    _ => Super,
-                }
-            }
-            #[superstate(superstate = "top", entry_action = "enter", exit_action = "leave")]
-            fn left(event: &Event) -> Outcome<State> {
-                let _ = event;
-                Super
-            }
-            #[superstate(superstate = "top", entry_action = "enter", exit_action = "leave")]
-            fn right(event: &Event) -> Outcome<State> {
-                let _ = event;
-                Super
-            }
-            #[superstate(entry_action = "enter")]
-            fn top(&mut self, event: &Event) -> Outcome<State> {
-                match event {
-                    Event::Tick => {
-                        self.0.count += 1;
-                        Handled
-                    }
-                    Event::Next => Handled,
-                }
-            }
-            #[action]
-            fn enter(&mut self) {
-                self.0.enter += 1;
-            }
-            #[action]
-            fn leave(&mut self) {
-                self.0.leave += 1;
-            }
-        }
-    }
-}
-
-mod with_smlang {
-    pub mod flat {
-        use criterion::black_box;
-        use smlang::statemachine;
-
-        statemachine! {
-            transitions: {
-                *A + Next / count = B,
-                B + Next / count = C,
-                C + Next / count = D,
-                D + Next / count = A,
-                _ + Ping / count,
-            }
-        }
-
-        #[derive(Default)]
-        pub struct Context(pub super::super::Counters);
-
-        pub fn machine() -> StateMachine<Context> {
-            StateMachine::new(Context::default())
-        }
-
-        #[inline(never)]
-        pub fn run(m: &mut StateMachine<Context>, events: &[bool]) -> u64 {
-            for &n in events {
-                let _ = m.process_event(black_box(if n { Events::Next } else { Events::Ping }));
-            }
-            m.context().0.total()
-        }
-
-        impl StateMachineContext for Context {
-            fn count(&mut self) -> Result<(), ()> {
-                self.0.count += 1;
-                Ok(())
-            }
-        }
-    }
-
-    pub mod nested {
-        use criterion::black_box;
-        use smlang::statemachine;
-
-        statemachine! {
-            transitions: {
-                *L1 + Next / count = L2,
-                L2 + Next / cross = R1,
-                R1 + Next / count = R2,
-                R2 + Next / cross = L1,
-                _ + Tick / count,
-            }
-        }
-
-        pub fn machine() -> StateMachine<Context> {
-            StateMachine::new(Context::default())
-        }
-
-        #[inline(never)]
-        pub fn run(m: &mut StateMachine<Context>, events: &[bool]) -> u64 {
-            for &n in events {
-                let _ = m.process_event(black_box(if n { Events::Next } else { Events::Tick }));
-            }
-            m.context().0.total()
-        }
-
-        /// Starts as the others do after entering Top, Left and L1.
-        pub struct Context(pub super::super::Counters);
-
-        impl Default for Context {
-            fn default() -> Self {
-                Context(super::super::Counters {
-                    enter: 2,
-                    ..Default::default()
-                })
-            }
-        }
-
-        impl StateMachineContext for Context {
-            fn count(&mut self) -> Result<(), ()> {
-                self.0.count += 1;
-                Ok(())
-            }
-            /// The row action, the exit of one composite, the entry of the other.
-            fn cross(&mut self) -> Result<(), ()> {
-                self.0.count += 1;
-                self.0.leave += 1;
-                self.0.enter += 1;
-                Ok(())
-            }
-        }
-    }
-}
+use machines::{BATCH, events, ours, with_smlang, with_statig};
 
 fn bench(c: &mut Criterion) {
     use with_smlang as ml;
@@ -369,33 +28,39 @@ fn bench(c: &mut Criterion) {
     let events = events();
 
     // Same work everywhere: check the counters agree before timing.
-    let flat = ours::run_flat(&mut ours::flat_machine(), &events);
-    assert_eq!(flat, sg::flat::run(&mut sg::flat::machine(), &events));
-    assert_eq!(flat, ml::flat::run(&mut ml::flat::machine(), &events));
-    let nested = ours::run_nested(&mut ours::nested_machine(), &events);
-    assert_eq!(nested, sg::nested::run(&mut sg::nested::machine(), &events));
-    assert_eq!(nested, ml::nested::run(&mut ml::nested::machine(), &events));
+    let flat = ours::run_flat::<0>(&mut ours::flat_machine(), &events);
+    assert_eq!(flat, sg::flat::run::<0>(&mut sg::flat::machine(), &events));
+    assert_eq!(flat, ml::flat::run::<0>(&mut ml::flat::machine(), &events));
+    let nested = ours::run_nested::<0>(&mut ours::nested_machine(), &events);
+    assert_eq!(
+        nested,
+        sg::nested::run::<0>(&mut sg::nested::machine(), &events)
+    );
+    assert_eq!(
+        nested,
+        ml::nested::run::<0>(&mut ml::nested::machine(), &events)
+    );
 
     let mut g = c.benchmark_group("flat");
     g.throughput(Throughput::Elements(BATCH as u64));
     g.bench_function("fsm-macros", |b| {
         b.iter_batched_ref(
             ours::flat_machine,
-            |m| ours::run_flat(m, &events),
+            |m| ours::run_flat::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });
     g.bench_function("statig", |b| {
         b.iter_batched_ref(
             sg::flat::machine,
-            |m| sg::flat::run(m, &events),
+            |m| sg::flat::run::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });
     g.bench_function("smlang", |b| {
         b.iter_batched_ref(
             ml::flat::machine,
-            |m| ml::flat::run(m, &events),
+            |m| ml::flat::run::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });
@@ -406,21 +71,21 @@ fn bench(c: &mut Criterion) {
     g.bench_function("fsm-macros", |b| {
         b.iter_batched_ref(
             ours::nested_machine,
-            |m| ours::run_nested(m, &events),
+            |m| ours::run_nested::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });
     g.bench_function("statig", |b| {
         b.iter_batched_ref(
             sg::nested::machine,
-            |m| sg::nested::run(m, &events),
+            |m| sg::nested::run::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });
     g.bench_function("smlang", |b| {
         b.iter_batched_ref(
             ml::nested::machine,
-            |m| ml::nested::run(m, &events),
+            |m| ml::nested::run::<0>(m, &events),
             BatchSize::SmallInput,
         )
     });
