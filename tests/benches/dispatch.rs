@@ -7,6 +7,13 @@
 //! Every implementation counts the same action calls, so each does the same
 //! work per event; `cargo bench -p integration-tests --bench dispatch`.
 //!
+//! Each implementation's machine is made once and kept running from batch
+//! to batch (a batch of 1024 events brings both machines back to the state
+//! it started in), so what is timed is dispatch alone, on a machine that
+//! stays where it is. Fresh machines per batch (`iter_batched_ref`) put
+//! every batch's machine somewhere new on the heap, and at a nanosecond per
+//! event that moved one binary's figures by a fifth from run to run.
+//!
 //! The machines are in `dispatch/machines.rs`, shared with
 //! `examples/dispatch_probe.rs`, which counts instructions per event under
 //! callgrind and times each loop at several placements in memory: at these
@@ -15,7 +22,7 @@
 //! 1.3 ns per event on the development machine), so one run of this
 //! benchmark is one draw of the layout.
 
-use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 #[path = "dispatch/machines.rs"]
 mod machines;
@@ -44,50 +51,32 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("flat");
     g.throughput(Throughput::Elements(BATCH as u64));
     g.bench_function("fsm-macros", |b| {
-        b.iter_batched_ref(
-            ours::flat_machine,
-            |m| ours::run_flat::<0>(m, &events),
-            BatchSize::SmallInput,
-        )
+        let mut m = ours::flat_machine();
+        b.iter(|| ours::run_flat::<0>(&mut m, &events))
     });
     g.bench_function("statig", |b| {
-        b.iter_batched_ref(
-            sg::flat::machine,
-            |m| sg::flat::run::<0>(m, &events),
-            BatchSize::SmallInput,
-        )
+        let mut m = sg::flat::machine();
+        b.iter(|| sg::flat::run::<0>(&mut m, &events))
     });
     g.bench_function("smlang", |b| {
-        b.iter_batched_ref(
-            ml::flat::machine,
-            |m| ml::flat::run::<0>(m, &events),
-            BatchSize::SmallInput,
-        )
+        let mut m = ml::flat::machine();
+        b.iter(|| ml::flat::run::<0>(&mut m, &events))
     });
     g.finish();
 
     let mut g = c.benchmark_group("nested");
     g.throughput(Throughput::Elements(BATCH as u64));
     g.bench_function("fsm-macros", |b| {
-        b.iter_batched_ref(
-            ours::nested_machine,
-            |m| ours::run_nested::<0>(m, &events),
-            BatchSize::SmallInput,
-        )
+        let mut m = ours::nested_machine();
+        b.iter(|| ours::run_nested::<0>(&mut m, &events))
     });
     g.bench_function("statig", |b| {
-        b.iter_batched_ref(
-            sg::nested::machine,
-            |m| sg::nested::run::<0>(m, &events),
-            BatchSize::SmallInput,
-        )
+        let mut m = sg::nested::machine();
+        b.iter(|| sg::nested::run::<0>(&mut m, &events))
     });
     g.bench_function("smlang", |b| {
-        b.iter_batched_ref(
-            ml::nested::machine,
-            |m| ml::nested::run::<0>(m, &events),
-            BatchSize::SmallInput,
-        )
+        let mut m = ml::nested::machine();
+        b.iter(|| ml::nested::run::<0>(&mut m, &events))
     });
     g.finish();
 }
