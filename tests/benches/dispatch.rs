@@ -12,7 +12,7 @@
 //! it started in), so what is timed is dispatch alone, on a machine that
 //! stays where it is. Fresh machines per batch (`iter_batched_ref`) put
 //! every batch's machine somewhere new on the heap, and at a nanosecond per
-//! event that moved one binary's figures by a fifth from run to run.
+//! event that moved one binary's figures by up to a half from run to run.
 //!
 //! The machines are in `dispatch/machines.rs`, shared with
 //! `examples/dispatch_probe.rs`, which counts instructions per event under
