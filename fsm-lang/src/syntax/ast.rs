@@ -7,7 +7,7 @@ use crate::span::Span;
 use compact_str::CompactString;
 
 /// A word as written, with where it is.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Ident {
     /// Inline up to 24 bytes: a dialog's names are short, and a big file
     /// has hundreds of thousands of them.

@@ -489,36 +489,16 @@ impl Builder<'_, '_> {
     /// pairs, separated by blanks and line breaks only.
     fn row_fast(&mut self, p: &Pair<'_, Rule>) -> RowDecl {
         let start = p.as_span().start();
-        let text = p.as_str();
-        let bytes = text.as_bytes();
-        let mut at = 0;
-        // The next blank-separated word (empty at the end).
-        let mut next = || {
-            while at < bytes.len() && bytes[at].is_ascii_whitespace() {
-                at += 1;
-            }
-            let from = at;
-            while at < bytes.len() && !bytes[at].is_ascii_whitespace() {
-                at += 1;
-            }
-            Ident {
-                text: text[from..at].into(),
-                span: Span::new(start + from, start + at),
-            }
-        };
-        let marker = next();
-        let event = next();
-        let arrow = next().span;
-        let target = next();
+        let mut words = words(p);
+        let marker = words.next().unwrap_or_default();
+        let event = words.next().unwrap_or_default();
+        let arrow = words.next().unwrap_or_default().span;
+        let target = words.next().unwrap_or_default();
         let mut actions = Vec::new();
-        loop {
-            let plus = next();
-            if plus.text.is_empty() {
-                break;
-            }
+        while let Some(plus) = words.next() {
             actions.push(ActionDecl {
                 plus: plus.span,
-                name: Some(next()),
+                name: words.next(),
             });
         }
         self.check_event_name(&event);
@@ -553,20 +533,15 @@ impl Builder<'_, '_> {
         for part in p.into_inner() {
             match part.as_rule() {
                 Rule::row_line => {
-                    let [e, a, t] = row_line_spans(&part);
-                    let id = Ident {
-                        text: self.text[e.range()].into(),
-                        span: e,
-                    };
+                    // Marker, event, `->`, next state.
+                    let mut words = words(&part).skip(1);
+                    let id = words.next().unwrap_or_default();
                     self.check_event_name(&id);
                     event = Some(id);
-                    arrow = Some(a);
-                    let id = Ident {
-                        text: self.text[t.range()].into(),
-                        span: t,
-                    };
+                    arrow = words.next().map(|a| a.span);
+                    let id = words.next().unwrap_or_default();
                     self.check_name(&id, "state");
-                    end = t.end;
+                    end = id.span.end;
                     target = Some(id);
                 }
                 Rule::event => {
@@ -660,22 +635,29 @@ impl Builder<'_, '_> {
     }
 }
 
-/// Event, arrow and next state of a `row_line` pair: after the 4-byte
-/// marker, the three blank-separated words.
-fn row_line_spans(p: &Pair<'_, Rule>) -> [Span; 3] {
+/// The blank-separated words of a pair that holds no comment (`row_line`,
+/// `row_fast`), in order.
+fn words<'i>(p: &Pair<'i, Rule>) -> impl Iterator<Item = Ident> + 'i {
     let start = p.as_span().start();
     let text = p.as_str();
-    let mut spans = [Span::default(); 3];
-    let mut found = 0;
-    let mut at = start + 4;
-    for word in text.get(4..).unwrap_or("").split([' ', '\t']) {
-        if !word.is_empty() && found < 3 {
-            spans[found] = Span::new(at, at + word.len());
-            found += 1;
+    let bytes = text.as_bytes();
+    let mut at = 0;
+    std::iter::from_fn(move || {
+        while at < bytes.len() && bytes[at].is_ascii_whitespace() {
+            at += 1;
         }
-        at += word.len() + 1;
-    }
-    spans
+        if at == bytes.len() {
+            return None;
+        }
+        let from = at;
+        while at < bytes.len() && !bytes[at].is_ascii_whitespace() {
+            at += 1;
+        }
+        Some(Ident {
+            text: text[from..at].into(),
+            span: Span::new(start + from, start + at),
+        })
+    })
 }
 
 fn option(p: &Pair<'_, Rule>) -> OptionLine {
