@@ -2,17 +2,19 @@
 //! names of [`super::NODES`] and [`super::LINKS`].
 //!
 //! Order matters on `Sim` (ticks due together fire in the order processes
-//! were added): teleop first (the devices step and the truth is published),
-//! then the grabber on the camera grid (renders what the truth says and
-//! posts a `Frame`; the tracker and the view controller take their mail at
-//! the same instant), then the operator a microsecond later (it looks at
-//! the display those produced).
+//! were added): teleop first (reads the devices' answers to its last sync,
+//! sends this cycle's commands and sync), then the world (steps the
+//! physics on those commands, answers, publishes the truth), then the
+//! grabber on the camera grid (renders what the truth says and posts a
+//! `Frame`; the tracker and the view controller take their mail at the same
+//! instant), then the operator a microsecond later (it looks at the display
+//! those produced).
 
 use super::grabber::{self, GrabberActions, Rendered};
 use super::operator::{self, OperatorActions, OperatorStatus};
 use super::ports::{Late, ToTeleop, ToView};
-use super::{GRABBER, OPERATOR, TELEOP, TRACKER, VIEW};
-use crate::rig::io::SimCanRig;
+use super::world::{self, WorldActions};
+use super::{GRABBER, OPERATOR, TELEOP, TRACKER, VIEW, WORLD};
 use crate::rig::teleop::{
     Event as TeleopEvent, Machine as TeleopMachine, State as TeleopState, TeleopActions,
     TeleopConfig,
@@ -33,7 +35,8 @@ use crate::workcell::supervisors::{
     ContactGeometry, SharedTimes, TeleopHandback, TimedTeleop, TimedTracker, TrackerLinks,
 };
 use crate::workcell::watch::Watched;
-use drivers::sim::RigConfig;
+use drivers::can::{SimCanDevices, VirtualBus};
+use drivers::sim::{RigConfig, SimRig};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use runtime::board::{BoardReader, board};
 use runtime::{Address, Executor, ExecutorKind, Notice, Process, RealTime, Reply, Timer, Tracer};
@@ -57,6 +60,7 @@ pub struct Wired {
     pub tracker: Address<TrackerEvent, TrackerInput>,
     pub view: Address<ViewEvent, ViewInput>,
     pub grabber: Address<grabber::Event, ()>,
+    pub world: Address<world::Event, ()>,
     pub operator: Address<operator::Event, ()>,
     pub notices: crossbeam_channel::Receiver<Notice>,
     pub tracer: Tracer,
@@ -144,15 +148,12 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     let to_teleop = Late::<TeleopEvent, ()>::default();
     let to_tracker = Late::<TrackerEvent, TrackerInput>::default();
 
-    // teleop: the controller on the devices (the simulated rig behind its
-    // virtual CAN bus), the hand on the master, the tracker's contact.
-    let io = WorkcellIo::new(
-        SimCanRig::new(rig_config.clone(), rig.layout),
-        hand_in,
-        truth_out,
-        cell.tool_to_peg(),
-    )
-    .with_contact(contact_in);
+    // teleop: the controller's end of the virtual CAN bus (the world holds
+    // the devices' end), the tracker's contact.
+    let bus = VirtualBus::new(rig_config.seed ^ 0xCA4);
+    let sim = SimRig::new(rig_config.clone());
+    let leg_mid = sim.master.arm.legs();
+    let io = WorkcellIo::new(&bus, rig.layout, leg_mid).with_contact(contact_in);
     let sample_every = (1.0 / (VIEW_SAMPLE_HZ * teleop_config.period_s)).round() as u64;
     let handback = Arc::new(Mutex::new(None::<TeleopHandback>));
     let actions = TeleopActions::new(io, teleop_config)
@@ -179,6 +180,22 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     }
     let teleop = ex.add(process).map_err(|e| spawn(TELEOP, e))?;
     to_teleop.set(teleop.clone());
+
+    // world: the devices on their end of the bus, stepped on their own
+    // 1 kHz timer; the hand on the master; the truth out.
+    let devices = SimCanDevices::new(sim, vec![bus.attach()], rig.layout, leg_mid);
+    let world_actions = WorldActions::new(devices, hand_in, truth_out, cell.tool_to_peg());
+    let world = ex
+        .add(
+            Process::new(WORLD, world::Machine::new(world_actions), ())
+                .timer(Timer::every(
+                    Duration::from_secs_f64(1.0 / rig_config.sample_rate_hz),
+                    world::Event::Step,
+                    (),
+                ))
+                .tracer(&tracer),
+        )
+        .map_err(|e| spawn(WORLD, e))?;
 
     // tracker: the three cameras' frames in, poses out to the view and
     // the predicted contact to teleop.
@@ -312,6 +329,7 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
         tracker,
         view,
         grabber,
+        world,
         operator,
         notices,
         tracer,

@@ -13,12 +13,14 @@
 //! - [`ports`]: the supervisors' links to each other as mailbox addresses;
 //! - [`grabber`]: the frame grabber process (renders the cameras, posts frames);
 //! - [`operator`]: the model operator process (looks at the display, moves the hand);
+//! - [`world`]: the simulated world process (physics, contact, truth; answers the CAN frames);
 //! - [`build`]: the simulated rig's processes and links on one executor.
 
 pub mod build;
 pub mod grabber;
 pub mod operator;
 pub mod ports;
+pub mod world;
 
 pub use build::{Wired, build};
 
@@ -91,7 +93,7 @@ pub const TRACKER: &str = "tracker";
 pub const VIEW: &str = "view";
 pub const GRABBER: &str = "grabber";
 pub const OPERATOR: &str = "operator";
-pub const DEVICES: &str = "devices";
+pub const WORLD: &str = "world";
 pub const VIEWER: &str = "viewer";
 
 /// The boards, by name.
@@ -111,10 +113,12 @@ pub const NODES: &[Node] = &[
         does: "teleop controller, 1 kHz",
     },
     Node {
-        name: DEVICES,
+        name: WORLD,
         role: Role::World,
-        kind: Kind::Device,
-        does: "master, slave, F/T sensor on CAN (simulated: physics, contact, truth)",
+        kind: Kind::Process {
+            dialog: "world.fsm",
+        },
+        does: "master, slave, F/T sensor on CAN, 1 kHz (simulated: physics, contact, truth)",
     },
     Node {
         name: GRABBER,
@@ -158,11 +162,11 @@ pub const NODES: &[Node] = &[
 pub const LINKS: &[Link] = &[
     Link {
         from: TELEOP,
-        to: DEVICES,
+        to: WORLD,
         carrier: Carrier::Can,
     },
     Link {
-        from: DEVICES,
+        from: WORLD,
         to: GRABBER,
         carrier: Carrier::Board(TRUTH),
     },
@@ -203,7 +207,7 @@ pub const LINKS: &[Link] = &[
     },
     Link {
         from: OPERATOR,
-        to: DEVICES,
+        to: WORLD,
         carrier: Carrier::Board(HAND),
     },
 ];

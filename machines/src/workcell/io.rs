@@ -1,20 +1,18 @@
-//! The teleop controller's devices in the workcell: the simulated rig on its
-//! virtual CAN bus ([`SimCanRig`]), with the operator's hand put on the
-//! master and the simulation's truth published for the cameras and the
-//! report.
+//! The teleop controller's devices in the workcell: its end of the CAN
+//! link on the virtual bus ([`WorkcellIo`]), and the boards that join the
+//! rest of the rig.
 //!
-//! Boards connect it to the rest of the rig: it reads the hand
-//! ([`HandInput`], written by the operator) at the start of each control
-//! cycle and publishes the [`Truth`] after the physics has stepped; the
-//! distance to contact the impact control brakes on is the tracker's
+//! The devices themselves (physics, contact, truth) are the world's
+//! (`wiring::world`), on their own timer: teleop only exchanges frames, as
+//! on the real rig. The hand ([`HandInput`]) is written by the operator and
+//! read by the world; the [`Truth`] is published by the world; the distance
+//! to contact the impact control brakes on is the tracker's
 //! ([`ContactEstimate`], from the tracked poses), never the truth.
 
-use crate::rig::io::{RigIo, SimCanRig};
-use drivers::Buttons;
-use drivers::can::{LinkCounters, LinkEvent};
-use drivers::sim::OperatorScript;
-use nalgebra::{Isometry3, Vector3};
-use runtime::board::{BoardReader, BoardWriter};
+use crate::rig::io::RigIo;
+use drivers::can::{BusError, CanLink, Layout, LinkCounters, LinkEvent, VirtualBus, VirtualNode};
+use nalgebra::{Isometry3, Vector3, Vector6};
+use runtime::board::BoardReader;
 
 /// Where the operator's hand holds the master, and its buttons.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -45,38 +43,25 @@ pub struct Truth {
     pub q: kinematics::Joints,
 }
 
-/// [`SimCanRig`] with the hand and truth boards.
+/// The controller's end of the CAN link on the virtual bus, with the
+/// tracker's contact estimate. Like the real rig's link, each exchange reads
+/// what the devices answered to the last cycle's sync, then sends this
+/// cycle's commands and sync; the world answers on its own timer.
 pub struct WorkcellIo {
-    pub rig: SimCanRig,
+    bus: VirtualBus,
+    link: CanLink<VirtualNode>,
     contact: Option<BoardReader<ContactEstimate>>,
-    hand: BoardReader<HandInput>,
-    hand_version: u64,
-    truth: BoardWriter<Truth>,
-    tool_to_peg: Isometry3<f64>,
-    peak_contact: f64,
 }
 
 impl WorkcellIo {
-    /// The master starts at home with the deadman released; the peg's
-    /// frame is the tool's times `tool_to_peg`.
-    pub fn new(
-        rig: SimCanRig,
-        hand: BoardReader<HandInput>,
-        truth: BoardWriter<Truth>,
-        tool_to_peg: Isometry3<f64>,
-    ) -> Self {
-        let mut io = WorkcellIo {
-            rig,
+    /// A node on `bus` speaking `layout`; `leg_mid` is the master's
+    /// mid-stroke leg lengths the frames carry extensions from.
+    pub fn new(bus: &VirtualBus, layout: Layout, leg_mid: Vector6<f64>) -> Self {
+        WorkcellIo {
+            bus: bus.clone(),
+            link: CanLink::single(bus.attach(), layout, leg_mid),
             contact: None,
-            hand,
-            hand_version: 0,
-            truth,
-            tool_to_peg,
-            peak_contact: 0.0,
-        };
-        io.put_hand(&HandInput::default());
-        io.publish_truth();
-        io
+        }
     }
 
     /// Take the distance to contact from the tracker's `contact` board.
@@ -84,64 +69,32 @@ impl WorkcellIo {
         self.contact = Some(contact);
         self
     }
-
-    /// The hand aims for home + `offset` from now on: a reach that has
-    /// already ended at `offset`.
-    fn put_hand(&mut self, hand: &HandInput) {
-        let devices = &mut self.rig.devices;
-        devices.rig.operator = OperatorScript::ReachAndStop {
-            to: hand.offset,
-            start_s: -1.0,
-            duration_s: 1e-3,
-        };
-        devices.buttons_override = Some(Buttons {
-            deadman: hand.deadman,
-            trigger: hand.trigger,
-            reindex: hand.reindex,
-        });
-    }
-
-    fn publish_truth(&mut self) {
-        let sim = &self.rig.devices.rig;
-        let peg = sim.slave.arm.puma.forward(&sim.slave.arm.q) * self.tool_to_peg;
-        let contact = sim.contact_force;
-        self.peak_contact = self.peak_contact.max(contact.norm());
-        let truth = Truth {
-            t: sim.time(),
-            peg,
-            contact,
-            peak_contact: self.peak_contact,
-            q: sim.slave.arm.q,
-        };
-        self.truth.publish(truth);
-    }
 }
 
 impl RigIo for WorkcellIo {
     fn exchange(&mut self) -> Vec<LinkEvent> {
-        if let Some(hand) = self.hand.newer_than(self.hand_version) {
-            self.hand_version = hand.version;
-            self.put_hand(&hand.value);
+        let mut events = self.link.receive(self.time());
+        if let Err(e) = self.link.begin_cycle() {
+            events.push(LinkEvent::Bus(BusError::Io(e.to_string())));
         }
-        let events = self.rig.exchange();
-        self.publish_truth();
         events
     }
 
     fn master(&mut self) -> &mut dyn drivers::MasterDevice {
-        self.rig.master()
+        &mut self.link.master
     }
 
     fn slave(&mut self) -> &mut dyn drivers::SlaveDevice {
-        self.rig.slave()
+        &mut self.link.slave
     }
 
     fn sensor(&mut self) -> &mut dyn drivers::ForceTorqueSensor {
-        self.rig.sensor()
+        &mut self.link.sensor
     }
 
+    /// The bus clock: the world's time, advanced as its physics steps.
     fn time(&self) -> f64 {
-        self.rig.time()
+        self.bus.now()
     }
 
     fn distance_to_contact(&self) -> Option<(f64, f64)> {
@@ -149,47 +102,10 @@ impl RigIo for WorkcellIo {
     }
 
     fn link_counters(&self) -> LinkCounters {
-        self.rig.link_counters()
+        self.link.counters()
     }
-}
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use drivers::can::Layout;
-    use drivers::sim::RigConfig;
-
-    #[test]
-    fn the_hand_moves_the_master_and_the_truth_follows_the_physics() {
-        let config = RigConfig::default();
-        let home = config.master.home();
-        let (mut hand_out, hand_in) = runtime::board(HandInput::default());
-        let (truth_out, truth_in) = runtime::board(Truth {
-            t: 0.0,
-            peg: Isometry3::identity(),
-            contact: Vector3::zeros(),
-            peak_contact: 0.0,
-            q: kinematics::Joints::zeros(),
-        });
-        let mut io = WorkcellIo::new(
-            SimCanRig::new(config, Layout::Fd),
-            hand_in,
-            truth_out,
-            Isometry3::identity(),
-        );
-        assert_eq!(truth_in.get().t, 0.0);
-        hand_out.publish(HandInput {
-            offset: Vector3::new(0.01, 0.0, 0.0),
-            deadman: true,
-            ..HandInput::default()
-        });
-        for _ in 0..500 {
-            io.exchange();
-        }
-        let sim = &io.rig.devices.rig;
-        let moved = sim.master.arm.pose.translation.vector - home.translation.vector;
-        assert!((moved.x - 0.01).abs() < 1e-3, "{moved:?}");
-        assert!((truth_in.get().t - 0.5).abs() < 1e-9);
-        assert!(io.master().read().unwrap().buttons.deadman);
+    fn take_can_log(&mut self) -> Vec<drivers::can::candump::LogEntry> {
+        self.bus.take_log()
     }
 }

@@ -284,6 +284,7 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
     // Ask each process to end through its own mailbox, then stop.
     let _ = w.operator.post(wiring::operator::Event::Shutdown, ());
     let _ = w.grabber.post(wiring::grabber::Event::Shutdown, ());
+    let _ = w.world.post(wiring::world::Event::Shutdown, ());
     let _ = w.teleop.post(crate::rig::teleop::Event::Shutdown, ());
     let _ = w.tracker.post(
         crate::tracker::supervisor::Event::Shutdown,
@@ -308,6 +309,7 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
         (wiring::TRACKER.to_string(), w.tracker.metrics()),
         (wiring::VIEW.to_string(), w.view.metrics()),
         (wiring::GRABBER.to_string(), w.grabber.metrics()),
+        (wiring::WORLD.to_string(), w.world.metrics()),
         (wiring::OPERATOR.to_string(), w.operator.metrics()),
     ];
     let wall_s = started.elapsed().as_secs_f64();

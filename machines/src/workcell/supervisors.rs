@@ -35,8 +35,8 @@ pub struct TeleopHandback {
 /// Wall-clock time of each cycle (microseconds), per supervisor.
 #[derive(Debug, Clone, Default)]
 pub struct CycleTimes {
-    /// Teleop: the actions of one 1 kHz tick (CAN exchange with the simulated
-    /// devices and their physics, safety checks, the force-reflection cycle).
+    /// Teleop: the actions of one 1 kHz tick (CAN frame exchange, safety
+    /// checks, the force-reflection cycle; the physics is the world's).
     pub teleop_us: Vec<f64>,
     /// Tracker: one tracking cycle over the three cameras.
     pub tracker_us: Vec<f64>,
