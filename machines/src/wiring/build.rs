@@ -185,17 +185,19 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     // 1 kHz timer; the hand on the master; the truth out.
     let devices = SimCanDevices::new(sim, vec![bus.attach()], rig.layout, leg_mid);
     let world_actions = WorldActions::new(devices, hand_in, truth_out, cell.tool_to_peg());
-    let world = ex
-        .add(
-            Process::new(WORLD, world::Machine::new(world_actions), ())
-                .timer(Timer::every(
-                    Duration::from_secs_f64(1.0 / rig_config.sample_rate_hz),
-                    world::Event::Step,
-                    (),
-                ))
-                .tracer(&tracer),
-        )
-        .map_err(|e| spawn(WORLD, e))?;
+    let mut process = Process::new(WORLD, world::Machine::new(world_actions), ())
+        .timer(Timer::every(
+            Duration::from_secs_f64(1.0 / rig_config.sample_rate_hz),
+            world::Event::Step,
+            (),
+        ))
+        .tracer(&tracer);
+    if threads {
+        // The devices answer every cycle, as real ones do: the world is as
+        // real-time as the controller it serves (or neither is).
+        process = process.realtime(RealTime::default());
+    }
+    let world = ex.add(process).map_err(|e| spawn(WORLD, e))?;
 
     // tracker: the three cameras' frames in, poses out to the view and
     // the predicted contact to teleop.

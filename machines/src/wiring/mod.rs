@@ -14,12 +14,14 @@
 //! - [`grabber`]: the frame grabber process (renders the cameras, posts frames);
 //! - [`operator`]: the model operator process (looks at the display, moves the hand);
 //! - [`world`]: the simulated world process (physics, contact, truth; answers the CAN frames);
+//! - [`share`]: one host role's share: its nodes, and the links that cross hosts with their keys;
 //! - [`build`]: the simulated rig's processes and links on one executor.
 
 pub mod build;
 pub mod grabber;
 pub mod operator;
 pub mod ports;
+pub mod share;
 pub mod world;
 
 pub use build::{Wired, build};
