@@ -20,9 +20,12 @@ use sha2::{Digest, Sha256};
 /// workspace root: the supervisors' dialogs and the CAN frame map.
 pub const RIG_FILES: &[&str] = &[
     "machines/fsm/calibrate.fsm",
+    "machines/fsm/grabber.fsm",
+    "machines/fsm/operator.fsm",
     "machines/fsm/teleop.fsm",
     "machines/fsm/tracker.fsm",
     "machines/fsm/view.fsm",
+    "machines/fsm/world.fsm",
     "drivers/src/can/map.rs",
 ];
 

@@ -50,6 +50,10 @@ use view::viewpoint::{ViewPair, Viewpoint};
 /// controller while it steers the camera: the thesis's 25 Hz.
 const VIEW_SAMPLE_HZ: f64 = 25.0;
 
+/// On `Threads`: cycles without an answer from the simulated world before
+/// teleop counts a device silent (50 ms).
+const SIMULATED_SILENCE_CYCLES: u32 = 50;
+
 /// The operator looks this long after the camera grid (see the module docs).
 const OPERATOR_PHASE: Duration = Duration::from_micros(1);
 
@@ -115,6 +119,12 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     };
     teleop_config.backward.force_ratio = rig.force_ratio;
     teleop_config.forward.scale = rig.motion_scale;
+    if kind == ExecutorKind::Threads {
+        // The simulated world is a thread of an ordinary machine, which
+        // can stall for milliseconds under load; real devices cannot. The
+        // SocketCAN rig and `Sim` keep the controller's 3 cycles.
+        teleop_config.silence_cycles = SIMULATED_SILENCE_CYCLES;
+    }
     let mapping = HandMapping {
         start_hand: cell.peg_start,
         home: rig_config.master.home(),
