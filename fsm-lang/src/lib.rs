@@ -20,36 +20,30 @@
 
 pub mod semantics;
 
-#[cfg(feature = "compiler")]
-pub mod check;
-#[cfg(feature = "compiler")]
-pub mod codegen;
-#[cfg(feature = "compiler")]
-pub mod diag;
-#[cfg(feature = "compiler")]
-pub mod diagram;
-#[cfg(feature = "compiler")]
-pub mod format;
-#[cfg(feature = "compiler")]
-pub mod interp;
-#[cfg(feature = "compiler")]
-pub mod lower;
+/// Items that only the compiler (the default `compiler` feature) has: the
+/// one place that says so.
+macro_rules! compiler {
+    ($($item:item)*) => { $( #[cfg(feature = "compiler")] $item )* };
+}
+
+compiler! {
+    pub mod check;
+    pub mod codegen;
+    pub mod diag;
+    pub mod diagram;
+    pub mod format;
+    pub mod interp;
+    pub mod lower;
+    pub mod model;
+    pub mod random;
+    pub mod span;
+    pub mod syntax;
+    pub mod table;
+
+    mod front;
+    pub use diag::Severity;
+    pub use front::*;
+}
+
 #[cfg(feature = "lsp")]
 pub mod lsp;
-#[cfg(feature = "compiler")]
-pub mod model;
-#[cfg(feature = "compiler")]
-pub mod random;
-#[cfg(feature = "compiler")]
-pub mod span;
-#[cfg(feature = "compiler")]
-pub mod syntax;
-#[cfg(feature = "compiler")]
-pub mod table;
-
-#[cfg(feature = "compiler")]
-mod front;
-#[cfg(feature = "compiler")]
-pub use diag::Severity;
-#[cfg(feature = "compiler")]
-pub use front::*;

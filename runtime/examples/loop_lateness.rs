@@ -6,7 +6,8 @@
 //! cargo run --release -p runtime --example loop_lateness -- [SECONDS]
 //! ```
 //!
-//! Prints p50 / p99 / max lateness (microseconds) per loop and the ratio of
+//! Prints p50 / p99 / max lateness (microseconds) per loop, with ticks the
+//! runtime skipped counted one period late, and the ratio of
 //! the runtime's p99 to the bare loop's (goal: within 1.2x).
 
 use hdrhistogram::Histogram;
@@ -21,7 +22,9 @@ fn histogram() -> Histogram<u64> {
 }
 
 /// The runtime's timer: one process ticked every millisecond for `seconds`.
-fn runtime_loop(seconds: f64, fifo: Option<RealTime>) -> Histogram<u64> {
+/// Returns the lateness, skipped ticks counted a period late, and how many
+/// ticks were skipped.
+fn runtime_loop(seconds: f64, fifo: Option<RealTime>) -> (Histogram<u64>, u64) {
     let mut threads = Threads::new();
     let mut process = Process::<Demo>::new("loop", Demo::default(), 0).timer(Timer::every(
         PERIOD,
@@ -33,9 +36,17 @@ fn runtime_loop(seconds: f64, fifo: Option<RealTime>) -> Histogram<u64> {
     }
     let address = threads.spawn(process).expect("spawn");
     std::thread::sleep(Duration::from_secs_f64(seconds));
-    let lateness = address.metrics().timer_lateness;
+    let metrics = address.metrics();
     threads.shutdown(StopMode::Refuse);
+    // A tick the timer dropped because its whole period had passed was at
+    // least one period late: count it so, or the runtime's histogram would
+    // look better than the bare loop's, which records every tick.
+    let mut lateness = metrics.timer_lateness;
+    let skipped: u64 = metrics.timers.iter().map(|t| t.skipped).sum();
     lateness
+        .record_n(PERIOD.as_nanos() as u64, skipped)
+        .expect("a period is within the histogram's bounds");
+    (lateness, skipped)
 }
 
 /// The reference: a thread sleeping to absolute deadlines 1 ms apart.
@@ -100,13 +111,13 @@ fn main() {
     );
     for (label, fifo) in [("normal", None), ("SCHED_FIFO", Some(rt))] {
         let bare = bare_loop(seconds, fifo);
-        let threads = runtime_loop(seconds, fifo);
-        for (name, h) in [
-            ("bare clock_nanosleep", &bare),
-            ("runtime Threads", &threads),
+        let (threads, skipped) = runtime_loop(seconds, fifo);
+        for (name, h, skipped) in [
+            ("bare clock_nanosleep", &bare, 0),
+            ("runtime Threads", &threads, skipped),
         ] {
             println!(
-                "  {label:<10} {name:<21} {:8.1} / {:8.1} / {:8.1}  ({} ticks)",
+                "  {label:<10} {name:<21} {:8.1} / {:8.1} / {:8.1}  ({} ticks, {skipped} skipped)",
                 us(h, 0.5),
                 us(h, 0.99),
                 h.max() as f64 * 1e-3,
