@@ -18,8 +18,8 @@ use drivers::can::map::{self, Buttons, Layout, Message};
 use drivers::can::{CanBus, CanFrame, CanLink, LinkCounters, LinkEvent, VirtualBus, VirtualNode};
 use drivers::sim::{MasterArm, OperatorScript, RigConfig};
 use drivers::{ForceTorqueSensor, MasterDevice, SlaveDevice};
-use machines::rig::io::{RigIo, SimCanRig};
-use machines::rig::teleop::{Event, Machine, State, TeleopActions, TeleopConfig};
+use machines::teleop::io::{RigIo, SimCanRig};
+use machines::teleop::supervisor::{Event, Machine, State, TeleopActions, TeleopConfig};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use runtime::machine::StateMachine;
 

@@ -1,11 +1,19 @@
 //! The rig's supervisors: the `.fsm` machines under `fsm/`, their actions (thin
-//! glue into the numerical crates and the drivers), and the scenarios the `rig`
-//! binary runs.
+//! glue into the numerical crates and the drivers), and the runner the `rig`
+//! binary drives.
+//!
+//! - [`teleop`], [`tracker`], [`view`], [`calibrate`]: the supervisors;
+//! - [`wiring`]: the rig's processes and links;
+//! - [`world`]: the simulated side (workcell layout, operator, devices, truth);
+//! - [`run`]: the one runner, its outcome, summary, report and `rig.toml`;
+//! - [`experiments`]: the thesis's teleoperation experiments (tapping, MEC,
+//!   impact, Bode) as pure functions and their plots.
 
 pub mod calibrate;
-pub mod rig;
+pub mod experiments;
+pub mod run;
 pub mod teleop;
 pub mod tracker;
 pub mod view;
 pub mod wiring;
-pub mod workcell;
+pub mod world;

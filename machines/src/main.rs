@@ -13,9 +13,9 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use drivers::can::Layout;
-use machines::rig::config::{RigFile, RigScenario};
-use machines::rig::{report, scenario};
-use machines::workcell;
+use machines::run::config::{RigFile, RigScenario};
+use machines::run::{teleop_only as scenario, teleop_report as report};
+use machines::{run, world};
 use std::io::{IsTerminal, Write};
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -98,7 +98,7 @@ struct RunArgs {
 /// A duration flag: a number that rig.toml's `seconds` would accept.
 fn seconds(text: &str) -> Result<f64, String> {
     let s: f64 = text.parse().map_err(|e| format!("`{text}`: {e}"))?;
-    machines::rig::config::check_seconds(s)
+    machines::run::config::check_seconds(s)
 }
 
 /// The teleop controller alone: the tapping scenario, or what `file` says.
@@ -144,7 +144,7 @@ fn run_teleop_only(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> 
     report::write(&outcome, &args.report)?;
     if args.experiments {
         eprintln!("rig: reproducing the teleoperation figures (this takes a while)");
-        machines::teleop::plots::write_all(&args.report)?;
+        machines::experiments::plots::write_all(&args.report)?;
     }
     println!("report written to {}", args.report.display());
     Ok(())
@@ -153,7 +153,7 @@ fn run_teleop_only(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> 
 /// The whole rig, with the seed, layout, executor and task limit from
 /// `file` when given (else from the command line).
 fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
-    let mut rig = workcell::scenario::WholeRig {
+    let mut rig = run::whole_rig::WholeRig {
         seed: args.seed,
         limit_s: args.task_limit,
         layout: match args.layout {
@@ -161,7 +161,7 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
             LayoutArg::Fd => Layout::Fd,
         },
         executor: args.executor,
-        ..workcell::scenario::WholeRig::default()
+        ..run::whole_rig::WholeRig::default()
     };
     if let Some(f) = &file {
         rig.seed = f.seed;
@@ -180,7 +180,7 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
     let web = if args.headless {
         None
     } else {
-        let scene = workcell::display::scene(&cell);
+        let scene = world::display::scene(&cell);
         let config = viewer::ViewerConfig {
             addr: args.viewer,
             public: args.viewer_public,
@@ -201,12 +201,12 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
     let pace = args.realtime || (web.is_some() && interactive);
     let started = std::time::Instant::now();
     let (mut shown, mut printed) = (0, f64::NEG_INFINITY);
-    let outcome = workcell::scenario::run(&rig, |p| {
+    let outcome = run::whole_rig::run(&rig, |p| {
         if let Some(web) = &web
             && p.view_version != shown
         {
             shown = p.view_version;
-            web.publish(&workcell::display::update(p, &cell));
+            web.publish(&world::display::update(p, &cell));
         }
         if pace && rig.executor == runtime::ExecutorKind::Sim {
             let ahead = p.t - started.elapsed().as_secs_f64();
@@ -220,7 +220,7 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
             eprint!(
                 "\r  {:5.1} s  operator {:<10} teleop {:<15} tracker {:<10} view {:<14} peg error {:<9}",
                 p.t,
-                workcell::summary::phase_name(p.phase),
+                run::summary::phase_name(p.phase),
                 p.states[0].1,
                 p.states[1].1,
                 p.states[2].1,
@@ -230,12 +230,9 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
         }
     })?;
     eprintln!();
-    let figures = workcell::summary::Figures::of(&outcome, rig.camera_hz);
-    print!(
-        "{}",
-        workcell::summary::text(&figures, &outcome.state_changes)
-    );
-    workcell::report::write(&outcome, &figures, &args.report)?;
+    let figures = run::summary::Figures::of(&outcome, rig.camera_hz);
+    print!("{}", run::summary::text(&figures, &outcome.state_changes));
+    run::report::write(&outcome, &figures, &args.report)?;
     println!("report written to {}", args.report.display());
     if let Some(web) = web {
         if interactive {
@@ -257,7 +254,7 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
 /// rate, the limits and the duration.
 fn run(args: &RunArgs) -> Result<(), String> {
     let file = match &args.config {
-        Some(path) => Some(machines::rig::config::load(path).map_err(|e| e.to_string())?),
+        Some(path) => Some(machines::run::config::load(path).map_err(|e| e.to_string())?),
         None => None,
     };
     let teleop_only = args.teleop_only

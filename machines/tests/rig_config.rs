@@ -1,8 +1,8 @@
 //! `rig --config rig.toml`: the shipped example, the sim backend against the
 //! default run, and the socketcan backend's errors.
 
-use machines::rig::config::{self, Backend, RigFile};
-use machines::rig::scenario::{self, Outcome, Scenario};
+use machines::run::config::{self, Backend, RigFile};
+use machines::run::teleop_only::{self as scenario, Outcome, Scenario};
 use std::path::{Path, PathBuf};
 
 fn repo(path: &str) -> PathBuf {

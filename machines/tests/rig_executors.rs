@@ -10,7 +10,7 @@
 //! excursions are left out of the comparison; Lost, and every other state,
 //! must match.
 
-use machines::workcell::scenario::{self, Outcome, WholeRig};
+use machines::run::whole_rig::{self as scenario, Outcome, WholeRig};
 use runtime::ExecutorKind;
 
 fn run(executor: ExecutorKind) -> Outcome {

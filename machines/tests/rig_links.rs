@@ -12,7 +12,7 @@
 //! Every dispatch of the camera path is snapshot-tested (time, process,
 //! source, event, from -> to, actions).
 
-use machines::workcell::scenario::{self, WholeRig};
+use machines::run::whole_rig::{self as scenario, WholeRig};
 use runtime::TraceRecord;
 
 fn first_second() -> scenario::Outcome {

@@ -4,7 +4,7 @@
 use drivers::Buttons;
 use drivers::can::{Faults, Layout};
 use drivers::sim::SimFaults;
-use machines::rig::scenario::{Injection, Outcome, Scenario, run};
+use machines::run::teleop_only::{Injection, Outcome, Scenario, run};
 
 fn short(injections: Vec<(f64, Injection)>) -> Outcome {
     let scenario = Scenario {
@@ -165,7 +165,7 @@ fn a_replayed_candump_log_reproduces_the_recorded_run() {
     // Through the text format and back, as a log file would be.
     let text = drivers::can::candump::format_log(&recorded.can_log);
     let log = drivers::can::candump::parse_log(&text).unwrap();
-    let replayed = machines::rig::scenario::replay(log, Layout::Fd, 1.5).unwrap();
+    let replayed = machines::run::teleop_only::replay(log, Layout::Fd, 1.5).unwrap();
     let behaviour = |o: &Outcome| o.trace.iter().map(|r| r.behaviour()).collect::<Vec<_>>();
     assert_eq!(behaviour(&recorded).len(), behaviour(&replayed).len());
     assert_eq!(behaviour(&recorded), behaviour(&replayed));

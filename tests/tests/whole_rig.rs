@@ -19,8 +19,8 @@
 //! The supervisors' state changes (time, process, event, from, to) are
 //! snapshot-tested.
 
-use machines::workcell::scenario::{self, WholeRig};
-use machines::workcell::summary::{self, Figures};
+use machines::run::whole_rig::{self as scenario, WholeRig};
+use machines::run::summary::{self, Figures};
 
 const TASK_LIMIT_S: f64 = 15.0;
 const PEG_MAX_MM: f64 = 3.0;

@@ -3,7 +3,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use machines::rig::config;
+use machines::run::config;
 use std::path::Path;
 
 fuzz_target!(|data: &[u8]| {

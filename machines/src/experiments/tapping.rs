@@ -9,8 +9,8 @@
 //! [`TappingConfig::supervised`]), whose Position-Force tick runs the same
 //! cycle after its exchange, safety and button checks.
 
-use crate::rig::io::{RigIo, SimIo, Transport};
-use crate::rig::teleop::{Event, Machine, TeleopActions, TeleopConfig};
+use crate::teleop::io::{RigIo, SimIo, Transport};
+use crate::teleop::supervisor::{Event, Machine, TeleopActions, TeleopConfig};
 use drivers::sim::{Environment, OperatorScript, RigConfig, SimRig};
 use force_reflection::{BackwardConfig, BandStopDesign, CycleInput, ForwardConfig, TeleopCycle};
 use runtime::machine::StateMachine;

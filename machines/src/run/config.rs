@@ -23,7 +23,7 @@
 //! ([`ConfigError`]). A `sim` file runs exactly what `rig` runs without
 //! `--config`; a `socketcan` file needs a build with `--features socketcan`.
 
-use super::scenario::{self, Outcome, Scenario};
+use super::teleop_only::{self as scenario, Outcome, Scenario};
 use drivers::can::Layout;
 use drivers::can::load::{BitRates, max_rate, segment_cycle_time};
 use drivers::can::map::Segment;
@@ -71,7 +71,7 @@ pub struct SafetyLimits {
 impl Default for SafetyLimits {
     /// The limits the default scenario runs with.
     fn default() -> Self {
-        let teleop = super::teleop::TeleopConfig::default();
+        let teleop = crate::teleop::supervisor::TeleopConfig::default();
         SafetyLimits {
             force_limit_n: teleop.force_limit,
             silence_cycles: teleop.silence_cycles,
@@ -107,7 +107,7 @@ impl Default for RigFile {
             backend: Backend::Sim,
             scenario: RigScenario::WholeRig,
             executor: runtime::ExecutorKind::Sim,
-            task_limit_s: crate::workcell::scenario::WholeRig::default().limit_s,
+            task_limit_s: crate::run::whole_rig::WholeRig::default().limit_s,
             seconds: s.seconds,
             cycle_hz: s.cycle_hz,
             seed: s.seed,
@@ -513,8 +513,9 @@ impl RigFile {
 
     #[cfg(feature = "socketcan")]
     fn run_socketcan(&self, progress: impl FnMut(f64)) -> Result<Outcome, String> {
-        let io = super::io::SocketCanRig::open(&self.interfaces, self.layout, self.cycle_hz)
-            .map_err(|e| format!("socketcan backend: {e}"))?;
+        let io =
+            crate::teleop::io::SocketCanRig::open(&self.interfaces, self.layout, self.cycle_hz)
+                .map_err(|e| format!("socketcan backend: {e}"))?;
         scenario::drive_real(io, &self.scenario(), progress)
     }
 

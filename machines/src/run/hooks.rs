@@ -7,15 +7,17 @@
 //! Only glue: every action is forwarded unchanged to the supervisor's own
 //! actions (`rig::teleop::TeleopActions`, `tracker::supervisor::TrackerActions`).
 
-use crate::rig::io::RigIo;
-use crate::rig::teleop::{self as teleop_sup, Event as TeleopEvent, TeleopActions, TeleopLog};
+use crate::teleop::io::RigIo;
+use crate::teleop::supervisor::{
+    self as teleop_sup, Event as TeleopEvent, TeleopActions, TeleopLog,
+};
 use crate::tracker::supervisor::TrackedPoses;
 use crate::tracker::supervisor::{
     Event as TrackerEvent, TrackerActions, TrackerInput, tracker as tracker_fsm,
 };
 use crate::view::{Event as ViewEvent, ObjectPose, ViewInput};
 use crate::wiring::ports::Late;
-use crate::workcell::io::ContactEstimate;
+use crate::world::io::ContactEstimate;
 use drivers::can::LinkCounters;
 use nalgebra::Isometry3;
 use runtime::board::{BoardReader, BoardWriter};

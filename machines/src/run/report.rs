@@ -9,8 +9,8 @@
 //!   truth), `workcell_forces.png` (contact force), `workcell_cycles.png`
 //!   (the teleop cycle's wall-clock time, sorted).
 
-use super::scenario::Outcome;
 use super::summary::{Figures, state_change_lines};
+use super::whole_rig::Outcome;
 use report::Plot;
 use std::path::Path;
 

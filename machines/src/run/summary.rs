@@ -1,7 +1,7 @@
 //! The figures of a whole-rig run ([`Figures`], the report's `summary.json`)
 //! and its human-readable summary.
 
-use super::scenario::{Outcome, StateChange, TrackingSample};
+use super::whole_rig::{Outcome, StateChange, TrackingSample};
 use view::model_operator::Phase;
 
 /// Order statistics of a set of cycle times.

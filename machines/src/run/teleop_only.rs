@@ -6,9 +6,9 @@
 //! returns data: the summary, the supervisor's log and its dispatch trace.
 
 use super::config::SafetyLimits;
-use super::io::{RigIo, SimCanRig};
-use super::teleop::{Event, Machine, TeleopActions, TeleopConfig, TeleopLog};
-use crate::workcell::supervisors::{SharedTimes, TeleopHandback, TimedTeleop};
+use crate::run::hooks::{SharedTimes, TeleopHandback, TimedTeleop};
+use crate::teleop::io::{RigIo, SimCanRig};
+use crate::teleop::supervisor::{Event, Machine, TeleopActions, TeleopConfig, TeleopLog};
 use drivers::can::candump::{LogEntry, Replay};
 use drivers::can::{CanLink, Layout};
 use drivers::sim::{OperatorScript, RigConfig};
@@ -19,7 +19,7 @@ use std::time::Duration;
 /// How far below the tool's starting point the table is (m).
 pub const TABLE_BELOW_START: f64 = 0.003;
 
-pub use super::io::Injection;
+pub use crate::teleop::io::Injection;
 
 /// What to run.
 #[derive(Debug, Clone)]

@@ -1,7 +1,7 @@
 //! The report of a run: `summary.json`, the supervisor's dispatch trace as
 //! JSON lines (`trace.jsonl`), and PNG plots of the run.
 
-use super::scenario::Outcome;
+use super::teleop_only::Outcome;
 use report::Plot;
 use std::path::Path;
 
@@ -55,9 +55,9 @@ pub fn summary_text(outcome: &Outcome) -> String {
         "{:.1} us of wall-clock time per control cycle (supervisor, numerics, CAN, simulated physics)\n",
         outcome.wall_us_per_cycle
     );
-    s += &crate::workcell::summary::metrics_text(
+    s += &crate::run::summary::metrics_text(
         outcome.executor,
-        &[crate::workcell::summary::ProcessFigures::of(
+        &[crate::run::summary::ProcessFigures::of(
             crate::wiring::TELEOP,
             &outcome.metrics,
         )],

@@ -8,12 +8,12 @@
 //! deterministic; on `Threads` the processes run on the wall clock and the
 //! run reads the boards as it goes. Nothing here prints.
 
-use super::io::Truth;
-use super::layout::{Workcell, WorkcellSpec};
 use crate::tracker::supervisor::TrackedPoses;
 use crate::view::ViewFrame;
 use crate::wiring::operator::Glance;
 use crate::wiring::{self, build::look_time};
+use crate::world::io::Truth;
+use crate::world::layout::{Workcell, WorkcellSpec};
 use drivers::can::{Layout, LinkCounters};
 use drivers::sim::RigConfig;
 use nalgebra::Isometry3;
@@ -284,7 +284,9 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
     // Ask each process to end through its own mailbox, then stop.
     let _ = w.operator.post(wiring::operator::Event::Shutdown, ());
     let _ = w.grabber.post(wiring::grabber::Event::Shutdown, ());
-    let _ = w.teleop.post(crate::rig::teleop::Event::Shutdown, ());
+    let _ = w
+        .teleop
+        .post(crate::teleop::supervisor::Event::Shutdown, ());
     let _ = w.tracker.post(
         crate::tracker::supervisor::Event::Shutdown,
         crate::tracker::supervisor::TrackerInput::None,

@@ -12,8 +12,13 @@ use super::grabber::{self, GrabberActions, Rendered};
 use super::operator::{self, OperatorActions, OperatorStatus};
 use super::ports::{Late, ToTeleop, ToView};
 use super::{GRABBER, OPERATOR, TELEOP, TRACKER, VIEW};
-use crate::rig::io::SimCanRig;
-use crate::rig::teleop::{
+use crate::run::hooks::{
+    ContactGeometry, SharedTimes, TeleopHandback, TimedTeleop, TimedTracker, TrackerLinks,
+};
+use crate::run::watch::Watched;
+use crate::run::whole_rig::WholeRig;
+use crate::teleop::io::SimCanRig;
+use crate::teleop::supervisor::{
     Event as TeleopEvent, Machine as TeleopMachine, State as TeleopState, TeleopActions,
     TeleopConfig,
 };
@@ -25,14 +30,9 @@ use crate::view::{
     Event as ViewEvent, Machine as ViewMachine, State as ViewState, ViewActions, ViewConfig,
     ViewFrame, ViewInput,
 };
-use crate::workcell::io::{ContactEstimate, HandInput, Truth, WorkcellIo};
-use crate::workcell::layout::Workcell;
-use crate::workcell::operator::{HandMapping, operator_config};
-use crate::workcell::scenario::WholeRig;
-use crate::workcell::supervisors::{
-    ContactGeometry, SharedTimes, TeleopHandback, TimedTeleop, TimedTracker, TrackerLinks,
-};
-use crate::workcell::watch::Watched;
+use crate::world::io::{ContactEstimate, HandInput, Truth, WorkcellIo};
+use crate::world::layout::Workcell;
+use crate::world::operator::{HandMapping, operator_config};
 use drivers::sim::RigConfig;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use runtime::board::{BoardReader, board};

@@ -7,10 +7,10 @@
 //! the rig a camera source fills the same slot.
 
 use super::ports::Late;
+use crate::run::hooks::SharedTimes;
 use crate::tracker::supervisor::{Event as TrackerEvent, TrackerInput};
-use crate::workcell::io::Truth;
-use crate::workcell::layout::Workcell;
-use crate::workcell::supervisors::SharedTimes;
+use crate::world::io::Truth;
+use crate::world::layout::Workcell;
 use nalgebra::Isometry3;
 use runtime::board::BoardReader;
 use runtime::machine::{ActionResult, Ctx};

@@ -299,7 +299,9 @@ mod tests {
             };
             for e in events {
                 let known = match l.to {
-                    TELEOP => crate::rig::teleop::Machine::<NoTeleop>::event_by_name(e).is_some(),
+                    TELEOP => {
+                        crate::teleop::supervisor::Machine::<NoTeleop>::event_by_name(e).is_some()
+                    }
                     VIEW => crate::view::Machine::<NoView>::event_by_name(e).is_some(),
                     TRACKER => crate::tracker::supervisor::Machine::<
                         crate::tracker::supervisor::TrackerActions,
@@ -312,7 +314,7 @@ mod tests {
         }
     }
 
-    type NoTeleop = crate::rig::teleop::TeleopActions<crate::rig::io::DirectSimRig>;
+    type NoTeleop = crate::teleop::supervisor::TeleopActions<crate::teleop::io::DirectSimRig>;
     type NoView = crate::view::ViewActions<crate::view::RecordedLink>;
 
     #[test]

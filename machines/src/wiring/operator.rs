@@ -10,8 +10,8 @@
 //! run. The task then starts from where the master was given back.
 
 use crate::view::ViewFrame;
-use crate::workcell::io::HandInput;
-use crate::workcell::operator::HandMapping;
+use crate::world::io::HandInput;
+use crate::world::operator::HandMapping;
 use nalgebra::{Isometry3, Vector3};
 use runtime::board::{BoardReader, BoardWriter};
 use runtime::machine::{ActionResult, Ctx};

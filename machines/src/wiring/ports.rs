@@ -4,7 +4,7 @@
 //! other's address exists: [`Late`] is an address filled in once the
 //! receiver runs (mail sent before that is dropped and counted).
 
-use crate::rig::teleop::{Event as TeleopEvent, ViewPort, ViewRequest};
+use crate::teleop::supervisor::{Event as TeleopEvent, ViewPort, ViewRequest};
 use crate::view::{Event as ViewEvent, TeleopLink, TeleopMessage, ViewInput};
 use runtime::Address;
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -9,7 +9,7 @@
 //! distance to contact the impact control brakes on is the tracker's
 //! ([`ContactEstimate`], from the tracked poses), never the truth.
 
-use crate::rig::io::{RigIo, SimCanRig};
+use crate::teleop::io::{RigIo, SimCanRig};
 use drivers::Buttons;
 use drivers::can::{LinkCounters, LinkEvent};
 use drivers::sim::OperatorScript;

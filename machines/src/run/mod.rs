@@ -1,0 +1,20 @@
+//! The runner: what `rig` runs, and what a run gives back.
+//!
+//! - [`config`]: `rig.toml`, which scenario, devices and limits;
+//! - [`scenario`]: what a run looks like while it goes ([`scenario::Progress`]);
+//! - [`whole_rig`]: the whole rig's processes on one executor;
+//! - [`teleop_only`]: the teleop controller alone (tapping, SocketCAN, replay);
+//! - [`summary`]: a run's figures and its text summary;
+//! - [`report`]: the report directory (JSON, trace, PNG plots);
+//! - [`hooks`]: timing and hand-back hooks around the supervisors' actions;
+//! - [`watch`]: a supervisor's current state on a board.
+
+pub mod config;
+pub mod hooks;
+pub mod report;
+pub mod scenario;
+pub mod summary;
+pub mod teleop_only;
+pub mod teleop_report;
+pub mod watch;
+pub mod whole_rig;

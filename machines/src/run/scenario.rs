@@ -1,0 +1,3 @@
+//! What a run looks like while it goes.
+
+pub use super::whole_rig::Progress;

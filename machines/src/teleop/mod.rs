@@ -1,0 +1,6 @@
+//! The teleop controller: its supervisor (`fsm/teleop.fsm` and its actions,
+//! [`supervisor`]) and what those actions talk to ([`io::RigIo`]: the
+//! devices, the frame exchange and the time).
+
+pub mod io;
+pub mod supervisor;

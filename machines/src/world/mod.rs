@@ -1,0 +1,15 @@
+//! The simulated world of the whole rig: what the cameras see and the arms
+//! touch, and the person at the master.
+//!
+//! - [`layout`]: the workcell's geometry (peg, block and hole, cameras, contact);
+//! - [`io`]: the simulated devices with the hand and truth boards;
+//! - [`operator`]: the model operator's settings and the hand-to-master mapping;
+//! - [`display`]: what the web viewer is given.
+
+pub mod display;
+pub mod io;
+pub mod layout;
+pub mod operator;
+
+// `display` reads the run's progress as `super::scenario::Progress`.
+use crate::run::scenario;
