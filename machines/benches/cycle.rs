@@ -15,11 +15,11 @@
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
 use drivers::can::map::{self, Buttons, Layout, Message};
-use drivers::can::{CanBus, CanFrame, CanLink, LinkCounters, LinkEvent, VirtualBus, VirtualNode};
+use drivers::can::{CanBus, CanFrame, CanLink, LinkEvent, VirtualBus, VirtualNode};
 use drivers::sim::{MasterArm, OperatorScript, RigConfig};
-use drivers::{ForceTorqueSensor, MasterDevice, SlaveDevice};
-use machines::teleop::io::{RigIo, SimCanRig};
+use machines::teleop::io::RigIo;
 use machines::teleop::supervisor::{Event, Machine, State, TeleopActions, TeleopConfig};
+use machines::world::devices::SimCanRig;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use runtime::machine::StateMachine;
 
@@ -111,24 +111,10 @@ impl RigIo for FrameDevices {
         self.k += 1;
         self.link.receive(self.time)
     }
-    fn master(&mut self) -> &mut dyn MasterDevice {
-        &mut self.link.master
-    }
-    fn slave(&mut self) -> &mut dyn SlaveDevice {
-        &mut self.link.slave
-    }
-    fn sensor(&mut self) -> &mut dyn ForceTorqueSensor {
-        &mut self.link.sensor
-    }
     fn time(&self) -> f64 {
         self.time
     }
-    fn distance_to_contact(&self) -> Option<(f64, f64)> {
-        None
-    }
-    fn link_counters(&self) -> LinkCounters {
-        self.link.counters()
-    }
+    machines::rig_devices_on_link!(link);
 }
 
 /// A started machine ticked into Position-Force.

@@ -4,19 +4,30 @@
 //! and view supervisors on the runtime, the model operator inserting a peg
 //! into a hole through the master while the tracker follows both in three
 //! rendered cameras and the view controller shows them (in a web viewer on
-//! 127.0.0.1 unless `--headless`); a progress line, a summary and a report
-//! directory. `--config rig.toml` takes the run from the file (the whole
-//! rig by default; `scenario = "teleop-only"` or `--teleop-only` runs the
-//! teleop controller alone: the tapping scenario, or the real arms).
+//! 127.0.0.1 unless `--headless`); a progress bar (a line every few seconds
+//! when stderr is not a terminal), a summary and a report directory.
+//! `--teleop-only` runs the teleop controller alone (the tapping scenario).
+//!
+//! `--config rig.toml` takes the run from the file: the whole rig by
+//! default, `scenario = "teleop-only"` for the controller alone (simulated,
+//! or the real arms on SocketCAN). The file then says what runs, so the
+//! flags that would say it too (`--teleop-only`, `--seconds`, `--task-limit`,
+//! `--seed`, `--layout`, `--executor`) are usage errors beside it, as are
+//! flags that do not apply to the chosen scenario (`--seconds` for the whole
+//! rig; `--headless`, `--viewer`, `--viewer-public`, `--realtime`,
+//! `--task-limit` for the teleop controller alone). Usage errors exit with 2.
+//!
 //! `rig track` and `rig calibrate` are the offline tracking and calibration
-//! tools.
+//! tools. `RUST_LOG` sets what the runtime's log shows (warnings by default:
+//! a refused SCHED_FIFO, say).
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
 use drivers::can::Layout;
 use machines::run::config::{RigFile, RigScenario};
-use machines::run::{teleop_only as scenario, teleop_report as report};
-use machines::{run, world};
-use std::io::{IsTerminal, Write};
+use machines::run::outcome::Outcome;
+use machines::run::terminal::RunProgress;
+use machines::run::{report, summary, teleop_only, whole_rig};
+use machines::world;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -48,51 +59,74 @@ enum LayoutArg {
     Fd,
 }
 
+impl From<LayoutArg> for Layout {
+    fn from(l: LayoutArg) -> Layout {
+        match l {
+            LayoutArg::Classic => Layout::Classic,
+            LayoutArg::Fd => Layout::Fd,
+        }
+    }
+}
+
+/// The flags that only the whole rig takes.
+const WHOLE_RIG_ONLY: [&str; 5] = [
+    "headless",
+    "viewer",
+    "viewer_public",
+    "realtime",
+    "task_limit",
+];
+
 #[derive(clap::Args)]
 struct RunArgs {
     /// Run the teleop controller alone against the simulated rig (the tapping scenario).
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = WHOLE_RIG_ONLY)]
     teleop_only: bool,
     /// Whole rig: do not start the web viewer.
     #[arg(long)]
     headless: bool,
-    /// Whole rig: where the web viewer listens (port 0: any free port).
-    #[arg(long, default_value = "127.0.0.1:0")]
-    viewer: SocketAddr,
+    /// Whole rig: where the web viewer listens [default: 127.0.0.1:0, any free port].
+    #[arg(long, conflicts_with = "headless")]
+    viewer: Option<SocketAddr>,
     /// Whole rig: let the web viewer listen on a non-loopback address
     /// (anyone who can reach it sees the stream).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "headless")]
     viewer_public: bool,
     /// Whole rig: keep simulated time from running ahead of wall-clock time
     /// (the default with the viewer on an interactive terminal).
     #[arg(long)]
     realtime: bool,
-    /// Whole rig: give up after this many simulated seconds.
-    #[arg(long, default_value_t = 30.0, value_parser = seconds)]
-    task_limit: f64,
-    /// Simulated seconds to run (teleop only).
-    #[arg(long, default_value_t = 6.0, value_parser = seconds)]
-    seconds: f64,
-    /// Seed of the simulated rig (noise, biases).
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// CAN frame layout on the virtual bus.
-    #[arg(long, value_enum, default_value = "fd")]
-    layout: LayoutArg,
+    /// Whole rig: give up after this many simulated seconds [default: 30].
+    #[arg(long, value_parser = seconds, conflicts_with = "config")]
+    task_limit: Option<f64>,
+    /// Teleop only: simulated seconds to run [default: 6].
+    #[arg(long, value_parser = seconds, requires = "teleop_only", conflicts_with = "config")]
+    seconds: Option<f64>,
+    /// Seed of the simulated rig (noise, biases) [default: 1].
+    #[arg(long, conflicts_with = "config")]
+    seed: Option<u64>,
+    /// CAN frame layout on the virtual bus [default: fd].
+    #[arg(long, value_enum, conflicts_with = "config")]
+    layout: Option<LayoutArg>,
     /// Where the report goes.
     #[arg(long, default_value = "rig-report")]
     report: PathBuf,
     /// Also reproduce the thesis's teleoperation figures (tapping, MEC, impact, Bode) in the report.
     #[arg(long)]
     experiments: bool,
-    /// Take the backend (simulated rig or SocketCAN), rate, limits and duration from this rig.toml.
-    #[arg(long)]
+    /// Write every frame on the CAN bus (virtual or real) to this file, in
+    /// candump's log format (`log2asc`, `canplayer` read it).
+    #[arg(long, value_name = "FILE")]
+    can_log: Option<PathBuf>,
+    /// Take the run from this rig.toml: the scenario, the backend (simulated
+    /// rig or SocketCAN), the executor, rate, limits, duration and seed.
+    #[arg(long, conflicts_with = "teleop_only")]
     config: Option<PathBuf>,
     /// `sim` (virtual clock, deterministic, as fast as it computes)
     /// or `threads` (one thread per process on the wall clock; SCHED_FIFO and
-    /// mlockall when permitted).
-    #[arg(long, default_value = "sim")]
-    executor: runtime::ExecutorKind,
+    /// mlockall when permitted) [default: sim].
+    #[arg(long, conflicts_with = "config")]
+    executor: Option<runtime::ExecutorKind>,
 }
 
 /// A duration flag: a number that rig.toml's `seconds` would accept.
@@ -101,74 +135,119 @@ fn seconds(text: &str) -> Result<f64, String> {
     machines::run::config::check_seconds(s)
 }
 
-/// The teleop controller alone: the tapping scenario, or what `file` says.
-fn run_teleop_only(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
-    let scenario = scenario::Scenario {
-        seconds: args.seconds,
-        seed: args.seed,
-        layout: match args.layout {
-            LayoutArg::Classic => Layout::Classic,
-            LayoutArg::Fd => Layout::Fd,
-        },
-        executor: args.executor,
-        ..scenario::Scenario::default()
+/// What the command line (and rig.toml) asks to run.
+enum Job {
+    WholeRig(whole_rig::WholeRig),
+    /// The teleop controller alone, as the file says, or the tapping scenario.
+    TeleopOnly(Option<RigFile>, teleop_only::Scenario),
+}
+
+/// The job `args` describe; a flag that does not apply to the scenario the
+/// file chose is a usage error (exit 2).
+fn job(args: &RunArgs) -> Result<Job, String> {
+    let record_can = args.can_log.is_some();
+    let file = match &args.config {
+        Some(path) => Some(machines::run::config::load(path).map_err(|e| e.to_string())?),
+        None => None,
     };
-    let total = file
-        .as_ref()
-        .map_or(scenario.seconds, |f| f.seconds)
-        .max(1e-9);
-    let progress = |t: f64| {
-        eprint!(
-            "\r  simulating {:5.1} / {:.1} s [{:3.0}%]",
-            t,
-            total,
-            100.0 * t / total
-        );
-        let _ = std::io::stderr().flush();
+    let teleop = args.teleop_only
+        || file
+            .as_ref()
+            .is_some_and(|f| f.scenario == RigScenario::TeleopOnly);
+    if teleop {
+        if let Some(path) = &args.config {
+            refuse_whole_rig_flags(args, path)?;
+        }
+        let scenario = match &file {
+            Some(f) => f.scenario(),
+            None => teleop_only::Scenario {
+                seconds: args
+                    .seconds
+                    .unwrap_or(teleop_only::Scenario::default().seconds),
+                seed: args.seed.unwrap_or(1),
+                layout: args.layout.map_or(Layout::Fd, Layout::from),
+                executor: args.executor.unwrap_or_default(),
+                ..teleop_only::Scenario::default()
+            },
+        };
+        return Ok(Job::TeleopOnly(
+            file,
+            teleop_only::Scenario {
+                record_can,
+                ..scenario
+            },
+        ));
+    }
+    let mut rig = whole_rig::WholeRig {
+        record_can,
+        ..whole_rig::WholeRig::default()
     };
-    let outcome = match &file {
-        Some(file) => {
-            eprintln!("rig: {}", file.describe());
-            file.run(progress)?
+    match &file {
+        Some(f) => {
+            rig.seed = f.seed;
+            rig.layout = f.layout;
+            rig.executor = f.executor;
+            rig.limit_s = f.task_limit_s;
         }
         None => {
-            eprintln!(
-                "rig: teleop controller against the simulated rig (CAN {:?}, {:.1} s simulated, seed {})",
-                scenario.layout, scenario.seconds, scenario.seed
-            );
-            scenario::run(&scenario, progress)?
+            rig.seed = args.seed.unwrap_or(rig.seed);
+            rig.layout = args.layout.map_or(rig.layout, Layout::from);
+            rig.executor = args.executor.unwrap_or(rig.executor);
+            rig.limit_s = args.task_limit.unwrap_or(rig.limit_s);
         }
-    };
-    eprintln!();
-    print!("{}", report::summary_text(&outcome));
-    report::write(&outcome, &args.report)?;
-    if args.experiments {
-        eprintln!("rig: reproducing the teleoperation figures (this takes a while)");
-        machines::experiments::plots::write_all(&args.report)?;
     }
-    println!("report written to {}", args.report.display());
+    Ok(Job::WholeRig(rig))
+}
+
+/// The file at `path` chose the teleop controller alone: the whole rig's
+/// flags are usage errors, as they are beside `--teleop-only`.
+fn refuse_whole_rig_flags(args: &RunArgs, path: &std::path::Path) -> Result<(), String> {
+    let given = [
+        ("--headless", args.headless),
+        ("--viewer", args.viewer.is_some()),
+        ("--viewer-public", args.viewer_public),
+        ("--realtime", args.realtime),
+    ];
+    if let Some((flag, _)) = given.iter().find(|(_, on)| *on) {
+        Cli::command()
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                format!(
+                    "the argument '{flag}' does not apply to scenario \"teleop-only\", \
+                     which {} selects",
+                    path.display()
+                ),
+            )
+            .exit();
+    }
     Ok(())
 }
 
-/// The whole rig, with the seed, layout, executor and task limit from
-/// `file` when given (else from the command line).
-fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
-    let mut rig = run::whole_rig::WholeRig {
-        seed: args.seed,
-        limit_s: args.task_limit,
-        layout: match args.layout {
-            LayoutArg::Classic => Layout::Classic,
-            LayoutArg::Fd => Layout::Fd,
-        },
-        executor: args.executor,
-        ..run::whole_rig::WholeRig::default()
-    };
-    if let Some(f) = &file {
-        rig.seed = f.seed;
-        rig.layout = f.layout;
-        rig.executor = f.executor;
-        rig.limit_s = f.task_limit_s;
+/// The teleop controller alone.
+fn run_teleop_only(
+    file: Option<RigFile>,
+    scenario: teleop_only::Scenario,
+) -> Result<Outcome, String> {
+    let seconds = file.as_ref().map_or(scenario.seconds, |f| f.seconds);
+    match &file {
+        Some(f) => eprintln!("rig: {}", f.describe()),
+        None => eprintln!(
+            "rig: teleop controller against the simulated rig (CAN {:?}, {:.1} s simulated, seed {})",
+            scenario.layout, scenario.seconds, scenario.seed
+        ),
     }
+    let mut progress = RunProgress::new((seconds * 1e3).round() as u64, "ms");
+    let mut at = |t: f64| progress.set((t * 1e3).round() as u64, String::new);
+    let outcome = match &file {
+        Some(file) => file.run_recording(scenario.record_can, &mut at),
+        None => teleop_only::run(&scenario, &mut at),
+    };
+    progress.finish();
+    outcome
+}
+
+/// The whole rig, with the web viewer unless `--headless`.
+fn run_whole_rig(args: &RunArgs, rig: whole_rig::WholeRig) -> Result<Outcome, String> {
     eprintln!(
         "rig: the whole simulated rig (teleop, tracker and view supervisors; \
          the model operator inserts the peg; seed {}, CAN {:?}, executor {})",
@@ -177,17 +256,18 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
         rig.executor.name()
     );
     let cell = rig.workcell();
+    let addr = args.viewer.unwrap_or(SocketAddr::from(([127, 0, 0, 1], 0)));
     let web = if args.headless {
         None
     } else {
         let scene = world::display::scene(&cell);
         let config = viewer::ViewerConfig {
-            addr: args.viewer,
+            addr,
             public: args.viewer_public,
             ..viewer::ViewerConfig::default()
         };
         let web = viewer::WebViewer::start_with(config, scene)
-            .map_err(|e| format!("cannot start the web viewer on {}: {e}", args.viewer))?;
+            .map_err(|e| format!("cannot start the web viewer on {addr}: {e}"))?;
         if let Some(warning) = viewer::public_warning(web.addr())
             && args.viewer_public
         {
@@ -197,11 +277,12 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
         Some(web)
     };
     // Watched runs go at wall-clock speed; logs and pipes as fast as they can.
-    let interactive = std::io::stderr().is_terminal();
+    let interactive = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let pace = args.realtime || (web.is_some() && interactive);
     let started = std::time::Instant::now();
-    let (mut shown, mut printed) = (0, f64::NEG_INFINITY);
-    let outcome = run::whole_rig::run(&rig, |p| {
+    let mut shown = 0;
+    let mut progress = RunProgress::new((rig.limit_s * 1e3).round() as u64, "ms (limit)");
+    let outcome = whole_rig::run(&rig, |p| {
         if let Some(web) = &web
             && p.view_version != shown
         {
@@ -214,26 +295,20 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
                 std::thread::sleep(std::time::Duration::from_secs_f64(ahead));
             }
         }
-        if p.t - printed >= 0.1 {
-            printed = p.t;
+        progress.set((p.t * 1e3).round() as u64, || {
             let error = p.peg_error_mm.map_or("-".into(), |e| format!("{e:.2} mm"));
-            eprint!(
-                "\r  {:5.1} s  operator {:<10} teleop {:<15} tracker {:<10} view {:<14} peg error {:<9}",
-                p.t,
-                run::summary::phase_name(p.phase),
+            format!(
+                "operator {} teleop {} tracker {} view {} peg error {error}",
+                summary::phase_name(p.phase),
                 p.states[0].1,
                 p.states[1].1,
                 p.states[2].1,
-                error
-            );
-            let _ = std::io::stderr().flush();
-        }
-    })?;
-    eprintln!();
-    let figures = run::summary::Figures::of(&outcome, rig.camera_hz);
-    print!("{}", run::summary::text(&figures, &outcome.state_changes));
-    run::report::write(&outcome, &figures, &args.report)?;
-    println!("report written to {}", args.report.display());
+            )
+        });
+    });
+    progress.finish();
+    let outcome = outcome?;
+    finish(args, &outcome)?;
     if let Some(web) = web {
         if interactive {
             // The recorded run stays up with a time slider; Ctrl-C ends the
@@ -247,29 +322,61 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
             web.shutdown();
         }
     }
+    Ok(outcome)
+}
+
+/// Whatever ran: the summary, the report, the CAN log and the experiments.
+fn finish(args: &RunArgs, outcome: &Outcome) -> Result<(), String> {
+    let figures = summary::Figures::of(outcome);
+    print!("{}", summary::text(&figures, &outcome.state_changes));
+    report::write(outcome, &figures, &args.report)?;
+    if let Some(path) = &args.can_log {
+        let text = drivers::can::candump::format_log(&outcome.can_log);
+        std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        println!(
+            "CAN log ({} frames) written to {}",
+            outcome.can_log.len(),
+            path.display()
+        );
+    }
+    if args.experiments {
+        let steps = machines::experiments::plots::EXPERIMENTS;
+        eprintln!("rig: reproducing the teleoperation figures (this takes a while)");
+        let mut progress = RunProgress::new(steps.len() as u64, "experiments");
+        machines::experiments::plots::write_all(&args.report, |k| {
+            progress.set(k as u64, || steps[k].to_string());
+        })?;
+        progress.set(steps.len() as u64, || "done".to_string());
+        progress.finish();
+    }
+    println!("report written to {}", args.report.display());
     Ok(())
 }
 
-/// rig.toml (when given) picks the scenario, the backend, the executor, the
-/// rate, the limits and the duration.
 fn run(args: &RunArgs) -> Result<(), String> {
-    let file = match &args.config {
-        Some(path) => Some(machines::run::config::load(path).map_err(|e| e.to_string())?),
-        None => None,
-    };
-    let teleop_only = args.teleop_only
-        || file
-            .as_ref()
-            .is_some_and(|f| f.scenario == RigScenario::TeleopOnly);
-    if teleop_only {
-        run_teleop_only(args, file)
-    } else {
-        run_whole_rig(args, file)
+    match job(args)? {
+        Job::WholeRig(rig) => run_whole_rig(args, rig).map(|_| ()),
+        Job::TeleopOnly(file, scenario) => {
+            let outcome = run_teleop_only(file, scenario)?;
+            finish(args, &outcome)
+        }
     }
+}
+
+/// The runtime's `tracing` events on stderr: warnings and errors unless
+/// `RUST_LOG` says otherwise.
+fn install_log() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    install_log();
     let result = match &cli.command {
         None => run(&cli.run),
         Some(Command::Track(a)) => machines::tracker::run(a).map(|s| {

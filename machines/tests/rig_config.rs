@@ -2,7 +2,8 @@
 //! default run, and the socketcan backend's errors.
 
 use machines::run::config::{self, Backend, RigFile};
-use machines::run::teleop_only::{self as scenario, Outcome, Scenario};
+use machines::run::outcome::Outcome;
+use machines::run::teleop_only::{self as scenario, Scenario};
 use std::path::{Path, PathBuf};
 
 fn repo(path: &str) -> PathBuf {
@@ -29,8 +30,8 @@ fn the_shipped_sim_file_runs_what_rig_runs_without_config() {
     )
     .expect("runs");
     assert_eq!(behaviour(&from_file), behaviour(&plain));
-    assert_eq!(from_file.log.peak_force, plain.log.peak_force);
-    assert_eq!(from_file.final_state, "Position-Force");
+    assert_eq!(from_file.teleop.peak_force, plain.teleop.peak_force);
+    assert_eq!(from_file.final_state("teleop"), "Position-Force");
 }
 
 #[test]
@@ -39,13 +40,18 @@ fn the_file_sets_the_rate_and_the_limits_of_a_sim_run() {
     let file = config::parse(text, Path::new("t.toml")).unwrap();
     let o = file.run(|_| {}).unwrap();
     // 500 Hz for 0.5 s.
-    assert_eq!(o.log.cycles, 250);
+    assert_eq!(o.teleop.cycles, 250);
     // Sensor noise and bias exceed a 0.05 N limit: the safe hold.
-    assert_eq!(o.final_state, "Safe-Hold", "{:?}", o.state_changes);
-    assert!(
-        o.log.faults.iter().any(|f| f.contains("Force-Limit")),
+    assert_eq!(
+        o.final_state("teleop"),
+        "Safe-Hold",
         "{:?}",
-        o.log.faults
+        o.state_changes
+    );
+    assert!(
+        o.teleop.faults.iter().any(|f| f.contains("Force-Limit")),
+        "{:?}",
+        o.teleop.faults
     );
 }
 
@@ -81,9 +87,9 @@ fn over_vcan_with_no_devices_the_supervisor_waits() {
         format!("backend = \"socketcan\"\nseconds = 0.05\n[can]\ninterfaces = [\"{iface}\"]\n");
     let file = config::parse(&text, Path::new("t.toml")).unwrap();
     let o = file.run(|_| {}).expect("runs over vcan");
-    assert_eq!(o.log.cycles, 50);
+    assert_eq!(o.teleop.cycles, 50);
     assert_eq!(o.link.frames, 0, "nobody else on {iface}");
-    assert_eq!(o.final_state, "Initialising");
+    assert_eq!(o.final_state("teleop"), "Initialising");
 }
 
 #[test]

@@ -10,7 +10,8 @@
 //! excursions are left out of the comparison; Lost, and every other state,
 //! must match.
 
-use machines::run::whole_rig::{self as scenario, Outcome, WholeRig};
+use machines::run::outcome::Outcome;
+use machines::run::whole_rig::{self as scenario, WholeRig};
 use runtime::ExecutorKind;
 
 fn run(executor: ExecutorKind) -> Outcome {
@@ -67,8 +68,8 @@ fn a_degraded_excursion_is_settled_but_a_loss_is_not() {
 fn on_threads_the_rig_inserts_the_peg_through_the_same_states_as_on_sim() {
     let sim = run(ExecutorKind::Sim);
     let threads = run(ExecutorKind::Threads);
-    assert!(sim.inserted, "sim: the peg was not inserted");
-    assert!(threads.inserted, "threads: the peg was not inserted");
+    assert!(sim.inserted(), "sim: the peg was not inserted");
+    assert!(threads.inserted(), "threads: the peg was not inserted");
     assert_eq!(threads.executor, "threads");
     assert!(
         threads.realtime.is_some(),

@@ -15,7 +15,7 @@
 use machines::run::whole_rig::{self as scenario, WholeRig};
 use runtime::TraceRecord;
 
-fn first_second() -> scenario::Outcome {
+fn first_second() -> machines::run::outcome::Outcome {
     let rig = WholeRig {
         seed: 7,
         limit_s: 1.0,
@@ -73,7 +73,7 @@ fn the_camera_path_runs_between_teleop_and_view() {
         teleop_moves,
         ["Camera-Move-Requested", "Camera-Move-Released"]
     );
-    assert_eq!(o.view_messages, 2);
+    assert_eq!(o.task.as_ref().map(|t| t.view_messages), Some(2));
 }
 
 #[test]

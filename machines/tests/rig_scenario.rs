@@ -4,7 +4,8 @@
 use drivers::Buttons;
 use drivers::can::{Faults, Layout};
 use drivers::sim::SimFaults;
-use machines::run::teleop_only::{Injection, Outcome, Scenario, run};
+use machines::run::outcome::Outcome;
+use machines::run::teleop_only::{Injection, Scenario, run};
 
 fn short(injections: Vec<(f64, Injection)>) -> Outcome {
     let scenario = Scenario {
@@ -22,17 +23,21 @@ fn first_entry(o: &Outcome, state: &str) -> Option<f64> {
 #[test]
 fn the_default_scenario_teleoperates_and_taps_without_faults() {
     let o = short(vec![]);
-    assert_eq!(o.final_state, "Position-Force");
-    assert!(o.log.faults.is_empty(), "{:?}", o.log.faults);
+    assert_eq!(o.final_state("teleop"), "Position-Force");
+    assert!(o.teleop.faults.is_empty(), "{:?}", o.teleop.faults);
     let path: Vec<&str> = o.state_changes.iter().map(|c| c.to.as_str()).collect();
     assert_eq!(&path[..2], &["Idle", "Position-Force"], "{path:?}");
-    assert_eq!(o.log.cycles, 2500);
+    assert_eq!(o.teleop.cycles, 2500);
     // The taps reach the table: a contact force, reflected to the master.
-    assert!(o.log.peak_force > 1.0, "peak force {}", o.log.peak_force);
     assert!(
-        o.log.peak_reflected > 0.1,
+        o.teleop.peak_force > 1.0,
+        "peak force {}",
+        o.teleop.peak_force
+    );
+    assert!(
+        o.teleop.peak_reflected > 0.1,
         "peak reflected {}",
-        o.log.peak_reflected
+        o.teleop.peak_reflected
     );
     assert_eq!(o.link.missing, 0);
 }
@@ -93,7 +98,7 @@ fn releasing_the_deadman_holds_the_slave_in_the_same_cycle() {
         "{:?}",
         leaving.actions
     );
-    assert_eq!(o.final_state, "Idle");
+    assert_eq!(o.final_state("teleop"), "Idle");
 }
 
 #[test]
@@ -105,11 +110,11 @@ fn a_silent_device_reaches_the_safe_hold_within_three_cycles() {
     let o = short(vec![(1.0, Injection::Devices(silent))]);
     let hold = first_entry(&o, "Safe-Hold").expect("safe hold");
     assert!(hold > 1.0 && hold <= 1.0 + 0.0045, "safe hold at {hold}");
-    assert_eq!(o.final_state, "Safe-Hold");
+    assert_eq!(o.final_state("teleop"), "Safe-Hold");
     assert!(
-        o.log.faults.iter().any(|f| f.contains("Device-Silent")),
+        o.teleop.faults.iter().any(|f| f.contains("Device-Silent")),
         "{:?}",
-        o.log.faults
+        o.teleop.faults
     );
 }
 
@@ -138,7 +143,7 @@ fn frame_loss_on_the_bus_exercises_the_fault_path() {
         "{:?}",
         o.state_changes
     );
-    assert!(o.log.faults.iter().any(|f| f.contains("Device-Silent")));
+    assert!(o.teleop.faults.iter().any(|f| f.contains("Device-Silent")));
 }
 
 #[test]
@@ -147,7 +152,7 @@ fn runs_are_deterministic() {
     let b = short(vec![]);
     let behaviour = |o: &Outcome| o.trace.iter().map(|r| r.behaviour()).collect::<Vec<_>>();
     assert_eq!(behaviour(&a), behaviour(&b));
-    assert_eq!(a.log.peak_force, b.log.peak_force);
+    assert_eq!(a.teleop.peak_force, b.teleop.peak_force);
 }
 
 #[test]

@@ -19,8 +19,8 @@
 //! The supervisors' state changes (time, process, event, from, to) are
 //! snapshot-tested.
 
-use machines::run::whole_rig::{self as scenario, WholeRig};
 use machines::run::summary::{self, Figures};
+use machines::run::whole_rig::{self as scenario, WholeRig};
 
 const TASK_LIMIT_S: f64 = 15.0;
 const PEG_MAX_MM: f64 = 3.0;
@@ -37,11 +37,15 @@ fn the_whole_rig_inserts_the_peg_without_a_fault() {
     };
     let mut last_t = 0.0;
     let outcome = scenario::run(&rig, |p| last_t = p.t).expect("the whole rig runs");
-    let figures = Figures::of(&outcome, rig.camera_hz);
-    eprintln!("{}", summary::text(&figures, &outcome.state_changes));
+    let summary_figures = Figures::of(&outcome);
+    eprintln!(
+        "{}",
+        summary::text(&summary_figures, &outcome.state_changes)
+    );
+    let figures = summary_figures.task.expect("the whole rig's task");
 
-    assert!(outcome.inserted, "the peg was not inserted");
-    let task = outcome.task_time_s.expect("a task time");
+    assert!(outcome.inserted(), "the peg was not inserted");
+    let task = figures.task_time_s.expect("a task time");
     assert!(task < TASK_LIMIT_S && last_t <= TASK_LIMIT_S + 1e-9);
     assert!(outcome.faults.is_empty(), "faults: {:?}", outcome.faults);
     for c in &outcome.state_changes {

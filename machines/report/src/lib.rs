@@ -196,11 +196,14 @@ impl Plot {
         let shown = path.display().to_string();
         // Check the data before creating the file.
         self.ranges()?;
-        let root = BitMapBackend::new(path, self.size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| self.draw_error(&shown, &e))?;
-        self.draw_on(&root, &shown)?;
-        root.present().map_err(|e| self.draw_error(&shown, &e))?;
-        Ok(())
+        let mut rgb = rgb_buffer(self.size);
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, self.size).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| self.draw_error(&shown, &e))?;
+            self.draw_on(&root, &shown)?;
+            root.present().map_err(|e| self.draw_error(&shown, &e))?;
+        }
+        write_png(path, &rgb, self.size, &self.title)
     }
 
     fn draw_error(&self, path: &str, e: &dyn std::fmt::Display) -> PlotError {
@@ -305,15 +308,48 @@ pub fn save_panels_png(
     let columns = columns.clamp(1, plots.len());
     let rows = plots.len().div_ceil(columns);
     let (w, h) = first.size;
-    let root = BitMapBackend::new(path, (w * columns as u32, h * rows as u32)).into_drawing_area();
-    root.fill(&WHITE)
-        .map_err(|e| first.draw_error(&shown, &e))?;
-    let panels = root.split_evenly((rows, columns));
-    for (p, area) in plots.iter().zip(panels.iter()) {
-        p.draw_on(area, &shown)?;
+    let size = (w * columns as u32, h * rows as u32);
+    let mut rgb = rgb_buffer(size);
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| first.draw_error(&shown, &e))?;
+        let panels = root.split_evenly((rows, columns));
+        for (p, area) in plots.iter().zip(panels.iter()) {
+            p.draw_on(area, &shown)?;
+        }
+        root.present().map_err(|e| first.draw_error(&shown, &e))?;
     }
-    root.present().map_err(|e| first.draw_error(&shown, &e))?;
-    Ok(())
+    write_png(path, &rgb, size, &first.title)
+}
+
+/// An RGB buffer for an image of `size` pixels, for plotters to draw into.
+fn rgb_buffer((w, h): (u32, u32)) -> Vec<u8> {
+    vec![0; w as usize * h as usize * 3]
+}
+
+/// Encode `rgb` as a PNG file with the workspace's `image` crate (plotters'
+/// own encoder would pull in a second version of `image` and `png`).
+fn write_png(path: &Path, rgb: &[u8], (w, h): (u32, u32), title: &str) -> Result<(), PlotError> {
+    image::save_buffer_with_format(
+        path,
+        rgb,
+        w,
+        h,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| match e {
+        image::ImageError::IoError(source) => PlotError::Io {
+            path: path.display().to_string(),
+            source,
+        },
+        other => PlotError::Draw {
+            title: title.to_string(),
+            path: path.display().to_string(),
+            message: other.to_string(),
+        },
+    })
 }
 
 /// Every other twentieth of each segment of a polyline, as short pieces.

@@ -24,7 +24,8 @@
 //! instead limits the operator's own descent by the same [`ApproachBrake`]
 //! and hands back to position-force control at predicted contact.
 
-use crate::teleop::io::{RigIo, SimIo, Transport};
+use crate::teleop::io::RigIo;
+use crate::world::devices::{SimIo, Transport};
 use drivers::sim::{Environment, RigConfig, SimProximity};
 use force_reflection::ApproachBrake;
 

@@ -163,15 +163,28 @@ pub fn write_tapping(
     .map_err(|e| e.to_string())
 }
 
-/// Run every experiment and write its figures and data into `dir`.
-pub fn write_all(dir: &Path) -> Result<(), String> {
+/// The experiments [`write_all`] runs, in order.
+pub const EXPERIMENTS: [&str; 4] = [
+    "notch Bode plot",
+    "MEC trajectories",
+    "impacts (10 runs per mode)",
+    "tapping with and without the notch",
+];
+
+/// Run every experiment and write its figures and data into `dir`;
+/// `starting(k)` is called as the k-th of [`EXPERIMENTS`] starts.
+pub fn write_all(dir: &Path, mut starting: impl FnMut(usize)) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    starting(0);
     write_bode(&super::bode::notch_bode(0.3)?, dir)?;
+    starting(1);
     write_mec(&super::mec::over_lambda()?, &super::mec::over_sigma()?, dir)?;
+    starting(2);
     write_impact(
         &super::impact::impact_experiment(&super::impact::ImpactConfig::default(), 10)?,
         dir,
     )?;
+    starting(3);
     let cfg = super::tapping::TappingConfig::default();
     let with = super::tapping::tapping_trial(&cfg)?;
     let without = super::tapping::tapping_trial(&super::tapping::TappingConfig {

@@ -9,8 +9,9 @@
 //! [`TappingConfig::supervised`]), whose Position-Force tick runs the same
 //! cycle after its exchange, safety and button checks.
 
-use crate::teleop::io::{RigIo, SimIo, Transport};
+use crate::teleop::io::RigIo;
 use crate::teleop::supervisor::{Event, Machine, TeleopActions, TeleopConfig};
+use crate::world::devices::{SimIo, Transport};
 use drivers::sim::{Environment, OperatorScript, RigConfig, SimRig};
 use force_reflection::{BackwardConfig, BandStopDesign, CycleInput, ForwardConfig, TeleopCycle};
 use runtime::machine::StateMachine;
@@ -190,7 +191,8 @@ pub fn tapping_trial(cfg: &TappingConfig) -> Result<TappingResult, String> {
             force_limit: f64::INFINITY,
             ..TeleopConfig::default()
         };
-        let mut machine = Machine::new(TeleopActions::new(io, teleop));
+        let contact = io.stand_in_for_the_tracker(crate::run::teleop_only::TRACKER_SIGMA);
+        let mut machine = Machine::new(TeleopActions::new(io, teleop).with_contact(contact));
         machine.actions_mut().log.sample_every = 0;
         machine.start(&(), &mut ());
         for k in 0..steps {

@@ -23,7 +23,8 @@
 //! ([`ConfigError`]). A `sim` file runs exactly what `rig` runs without
 //! `--config`; a `socketcan` file needs a build with `--features socketcan`.
 
-use super::teleop_only::{self as scenario, Outcome, Scenario};
+use super::outcome::Outcome;
+use super::teleop_only::{self as scenario, Scenario};
 use drivers::can::Layout;
 use drivers::can::load::{BitRates, max_rate, segment_cycle_time};
 use drivers::can::map::Segment;
@@ -505,22 +506,53 @@ impl RigFile {
     /// whole rig itself when the file asks for it). `progress` as for
     /// [`scenario::run`].
     pub fn run(&self, progress: impl FnMut(f64)) -> Result<Outcome, String> {
+        self.run_recording(false, progress)
+    }
+
+    /// [`RigFile::run`], logging every frame on the bus into
+    /// [`Outcome::can_log`] when `record_can`.
+    pub fn run_recording(
+        &self,
+        record_can: bool,
+        progress: impl FnMut(f64),
+    ) -> Result<Outcome, String> {
+        let scenario = Scenario {
+            record_can,
+            ..self.scenario()
+        };
         match self.backend {
-            Backend::Sim => scenario::run(&self.scenario(), progress),
-            Backend::Socketcan => self.run_socketcan(progress),
+            Backend::Sim => scenario::run(&scenario, progress),
+            Backend::Socketcan => self.run_socketcan(&scenario, progress),
         }
     }
 
     #[cfg(feature = "socketcan")]
-    fn run_socketcan(&self, progress: impl FnMut(f64)) -> Result<Outcome, String> {
-        let io =
-            crate::teleop::io::SocketCanRig::open(&self.interfaces, self.layout, self.cycle_hz)
-                .map_err(|e| format!("socketcan backend: {e}"))?;
-        scenario::drive_real(io, &self.scenario(), progress)
+    fn run_socketcan(
+        &self,
+        scenario: &Scenario,
+        progress: impl FnMut(f64),
+    ) -> Result<Outcome, String> {
+        let io = crate::teleop::io::SocketCanRig::open(
+            &self.interfaces,
+            self.layout,
+            self.cycle_hz,
+            scenario.record_can,
+        )
+        .map_err(|e| format!("socketcan backend: {e}"))?;
+        let log = io.log.clone();
+        let mut outcome = scenario::drive_real(io, scenario, progress)?;
+        if let Some(log) = log {
+            outcome.can_log = log.take();
+        }
+        Ok(outcome)
     }
 
     #[cfg(not(feature = "socketcan"))]
-    fn run_socketcan(&self, _progress: impl FnMut(f64)) -> Result<Outcome, String> {
+    fn run_socketcan(
+        &self,
+        _scenario: &Scenario,
+        _progress: impl FnMut(f64),
+    ) -> Result<Outcome, String> {
         Err(format!(
             "backend \"socketcan\" ({}) is not in this build: rebuild with \
              `cargo run --release --features socketcan -- --config <file>`",

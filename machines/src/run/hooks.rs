@@ -7,6 +7,7 @@
 //! Only glue: every action is forwarded unchanged to the supervisor's own
 //! actions (`rig::teleop::TeleopActions`, `tracker::supervisor::TrackerActions`).
 
+use crate::teleop::io::ContactEstimate;
 use crate::teleop::io::RigIo;
 use crate::teleop::supervisor::{
     self as teleop_sup, Event as TeleopEvent, TeleopActions, TeleopLog,
@@ -17,7 +18,6 @@ use crate::tracker::supervisor::{
 };
 use crate::view::{Event as ViewEvent, ObjectPose, ViewInput};
 use crate::wiring::ports::Late;
-use crate::world::io::ContactEstimate;
 use drivers::can::LinkCounters;
 use nalgebra::Isometry3;
 use runtime::board::{BoardReader, BoardWriter};
@@ -30,8 +30,6 @@ use std::time::{Duration, Instant};
 pub struct TeleopHandback {
     pub log: TeleopLog,
     pub link: LinkCounters,
-    /// The CAN frames logged, when the link logs them.
-    pub can_log: Vec<drivers::can::candump::LogEntry>,
 }
 
 /// Wall-clock time of each cycle (microseconds), per supervisor.
@@ -145,7 +143,6 @@ impl<IO: RigIo> teleop_sup::teleop::Actions for TimedTeleop<IO> {
                 *out = Some(TeleopHandback {
                     log: self.actions.log.clone(),
                     link: self.actions.io.link_counters(),
-                    can_log: self.actions.io.take_can_log(),
                 });
             }
         }

@@ -6,15 +6,18 @@
 //! - [`teleop_only`]: the teleop controller alone (tapping, SocketCAN, replay);
 //! - [`summary`]: a run's figures and its text summary;
 //! - [`report`]: the report directory (JSON, trace, PNG plots);
+//! - [`outcome`]: what every run gives back ([`outcome::Outcome`]);
+//! - [`terminal`]: progress on stderr (a bar on a terminal, lines in logs);
 //! - [`hooks`]: timing and hand-back hooks around the supervisors' actions;
 //! - [`watch`]: a supervisor's current state on a board.
 
 pub mod config;
 pub mod hooks;
+pub mod outcome;
 pub mod report;
 pub mod scenario;
 pub mod summary;
 pub mod teleop_only;
-pub mod teleop_report;
+pub mod terminal;
 pub mod watch;
 pub mod whole_rig;

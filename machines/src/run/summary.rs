@@ -1,7 +1,9 @@
-//! The figures of a whole-rig run ([`Figures`], the report's `summary.json`)
-//! and its human-readable summary.
+//! The figures of a run ([`Figures`], the report's `summary.json`) and its
+//! human-readable summary, for every scenario: what every run has, and the
+//! whole rig's task ([`TaskFigures`]) when it ran.
 
-use super::whole_rig::{Outcome, StateChange, TrackingSample};
+use super::config::RigScenario;
+use super::outcome::{Outcome, StateChange, Task, TrackingSample};
 use view::model_operator::Phase;
 
 /// Order statistics of a set of cycle times.
@@ -127,9 +129,36 @@ impl ErrorStats {
 /// The run in figures.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Figures {
-    pub seed: u64,
-    pub simulated_s: f64,
+    pub scenario: RigScenario,
+    pub seed: Option<u64>,
+    /// Time run (s; simulated on `sim`) and the wall-clock time it took.
+    pub seconds: f64,
     pub wall_s: f64,
+    pub control_cycles: u64,
+    pub peak_wrist_n: f64,
+    pub peak_reflected_n: f64,
+    pub teleop_cycle: CycleStats,
+    pub state_changes: usize,
+    pub final_states: Vec<(String, String)>,
+    pub faults: Vec<String>,
+    pub dispatches: u64,
+    pub can_frames: u64,
+    pub can_messages: u64,
+    pub can_missing: u64,
+    /// Frames refused: unknown ids, malformed, out of range, mismatched.
+    pub can_rejected: u64,
+    pub can_bus_errors: u64,
+    /// The executor (`sim` or `threads`) and each process's runtime metrics.
+    pub executor: String,
+    pub realtime: Option<String>,
+    pub processes: Vec<ProcessFigures>,
+    /// The whole rig's task (none for the teleop controller alone).
+    pub task: Option<TaskFigures>,
+}
+
+/// The whole rig's task in figures.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TaskFigures {
     pub inserted: bool,
     pub task_time_s: Option<f64>,
     pub operator_done_s: Option<f64>,
@@ -146,42 +175,27 @@ pub struct Figures {
     pub hole_error_settled: ErrorStats,
     pub settle_s: f64,
     pub peak_contact_n: f64,
-    pub peak_wrist_n: f64,
-    pub peak_reflected_n: f64,
-    pub teleop_cycle: CycleStats,
     pub tracker_cycle: CycleStats,
     pub render: CycleStats,
-    pub state_changes: usize,
-    pub final_states: Vec<(String, String)>,
-    pub faults: Vec<String>,
-    pub dispatches: u64,
-    pub can_frames: u64,
-    pub can_missing: u64,
-    /// The executor (`sim` or `threads`) and each process's runtime metrics.
-    pub executor: String,
-    pub realtime: Option<String>,
-    pub processes: Vec<ProcessFigures>,
 }
 
 /// Frames in the first this many seconds are the tracker converging.
 pub const SETTLE_S: f64 = 0.5;
 
-impl Figures {
-    pub fn of(outcome: &Outcome, camera_hz: f64) -> Figures {
+impl TaskFigures {
+    pub fn of(task: &Task) -> TaskFigures {
         let settled = |s: &&TrackingSample| s.t >= SETTLE_S;
         let peg = |s: &TrackingSample| (s.peg_mm, s.peg_deg);
         let hole = |s: &TrackingSample| (s.hole_mm, s.hole_deg);
-        let tr = &outcome.tracking;
-        Figures {
-            seed: outcome.seed,
-            simulated_s: outcome.seconds,
-            wall_s: outcome.wall_s,
-            inserted: outcome.inserted,
-            task_time_s: outcome.task_time_s,
-            operator_done_s: outcome.operator_done_s,
-            operator_gain: outcome.operator_gain,
-            operator_noise_mm: outcome.operator_noise_m.map(|n| n * 1e3),
-            phases: outcome
+        let tr = &task.tracking;
+        let frame_us = 1e6 / task.camera_hz;
+        TaskFigures {
+            inserted: task.inserted,
+            task_time_s: task.task_time_s,
+            operator_done_s: task.operator_done_s,
+            operator_gain: task.operator_gain,
+            operator_noise_mm: task.operator_noise_m.map(|n| n * 1e3),
+            phases: task
                 .phases
                 .iter()
                 .map(|p| (phase_name(p.phase).to_string(), p.t))
@@ -191,18 +205,34 @@ impl Figures {
             peg_error_settled: ErrorStats::of(tr.iter().filter(settled).map(peg)),
             hole_error_settled: ErrorStats::of(tr.iter().filter(settled).map(hole)),
             settle_s: SETTLE_S,
-            peak_contact_n: outcome.peak_contact_n,
-            peak_wrist_n: outcome.peak_wrist_n,
-            peak_reflected_n: outcome.peak_reflected_n,
+            peak_contact_n: task.peak_contact_n,
+            tracker_cycle: CycleStats::of(&task.tracker_cycle_us, frame_us),
+            render: CycleStats::of(&task.render_us, frame_us),
+        }
+    }
+}
+
+impl Figures {
+    pub fn of(outcome: &Outcome) -> Figures {
+        let l = &outcome.link;
+        Figures {
+            scenario: outcome.scenario,
+            seed: outcome.seed,
+            seconds: outcome.seconds,
+            wall_s: outcome.wall_s,
+            control_cycles: outcome.teleop.cycles,
+            peak_wrist_n: outcome.teleop.peak_force,
+            peak_reflected_n: outcome.teleop.peak_reflected,
             teleop_cycle: CycleStats::of(&outcome.teleop_cycle_us, 1e3),
-            tracker_cycle: CycleStats::of(&outcome.tracker_cycle_us, 1e6 / camera_hz),
-            render: CycleStats::of(&outcome.render_us, 1e6 / camera_hz),
             state_changes: outcome.state_changes.len(),
             final_states: outcome.final_states.clone(),
             faults: outcome.faults.clone(),
             dispatches: outcome.dispatches,
-            can_frames: outcome.link.frames,
-            can_missing: outcome.link.missing,
+            can_frames: l.frames,
+            can_messages: l.messages,
+            can_missing: l.missing,
+            can_rejected: l.unknown_ids + l.malformed + l.out_of_range + l.mismatched,
+            can_bus_errors: l.bus_errors,
             executor: outcome.executor.to_string(),
             realtime: outcome.realtime.clone(),
             processes: outcome
@@ -210,6 +240,7 @@ impl Figures {
                 .iter()
                 .map(|(name, m)| ProcessFigures::of(name, m))
                 .collect(),
+            task: outcome.task.as_ref().map(TaskFigures::of),
         }
     }
 }
@@ -237,7 +268,7 @@ pub fn state_change_lines(changes: &[StateChange]) -> Vec<String> {
         .collect()
 }
 
-/// The runtime metrics of each process, as text (both summaries use it).
+/// The runtime metrics of each process, as text.
 pub fn metrics_text(executor: &str, processes: &[ProcessFigures]) -> String {
     let mut s = format!(
         "runtime metrics on {} ({}), us: timer lateness p50 / p99 / max, deadline misses, dispatch p50 / p99 / max:\n",
@@ -265,60 +296,41 @@ pub fn metrics_text(executor: &str, processes: &[ProcessFigures]) -> String {
     s
 }
 
+/// How many state changes the summary lists (the rest are in the report).
+const LISTED_CHANGES: usize = 16;
+
 /// A short human-readable summary.
 pub fn text(f: &Figures, changes: &[StateChange]) -> String {
     let mut s = String::new();
-    let secs = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("{v:.2} s"));
+    let what = match f.scenario {
+        RigScenario::WholeRig => "the whole rig",
+        RigScenario::TeleopOnly => "the teleop controller",
+    };
     s += &format!(
-        "peg {} (task time {}, operator done {}), {:.1} s simulated in {:.1} s of wall time ({:.2} simulated s per wall s)\n",
-        if f.inserted {
-            "inserted"
-        } else {
-            "NOT inserted"
-        },
-        secs(f.task_time_s),
-        secs(f.operator_done_s),
-        f.simulated_s,
+        "{what}: {:.1} s run in {:.1} s of wall time ({:.2} run s per wall s), {} control cycles\n",
+        f.seconds,
         f.wall_s,
-        f.simulated_s / f.wall_s.max(1e-9)
+        f.seconds / f.wall_s.max(1e-9),
+        f.control_cycles
     );
-    let phases: Vec<String> = f
-        .phases
-        .iter()
-        .map(|(p, t)| format!("{p} {t:.2} s"))
-        .collect();
-    s += &format!("operator phases: {}", phases.join(", "));
-    if let (Some(k), Some(n)) = (f.operator_gain, f.operator_noise_mm) {
-        s += &format!(" (gain {k:.2}, display noise seen {n:.2} mm)");
+    if let Some(task) = &f.task {
+        s += &task_text(task);
     }
-    s += "\n";
-    s += "tracking error against the truth (rms / max):\n";
-    for (name, all, settled) in [
-        ("peg", &f.peg_error, &f.peg_error_settled),
-        ("hole", &f.hole_error, &f.hole_error_settled),
-    ] {
-        s += &format!(
-            "  {name:<4} {:.2} / {:.2} mm, {:.2} / {:.2} deg over {} frames; after {:.1} s: {:.2} / {:.2} mm\n",
-            all.rms_mm,
-            all.max_mm,
-            all.rms_deg,
-            all.max_deg,
-            all.frames,
-            f.settle_s,
-            settled.rms_mm,
-            settled.max_mm
-        );
+    s += "peak forces: ";
+    if let Some(task) = &f.task {
+        s += &format!("contact {:.1} N, ", task.peak_contact_n);
     }
     s += &format!(
-        "peak forces: contact {:.1} N, wrist sensor {:.1} N, reflected to the master {:.1} N\n",
-        f.peak_contact_n, f.peak_wrist_n, f.peak_reflected_n
+        "wrist sensor {:.1} N, reflected to the master {:.1} N\n",
+        f.peak_wrist_n, f.peak_reflected_n
     );
     s += "loop timing (wall clock, us: mean / p99 / max, over budget):\n";
-    for (name, c) in [
-        ("teleop 1 kHz cycle", &f.teleop_cycle),
-        ("tracking cycle", &f.tracker_cycle),
-        ("rendering 3 cameras", &f.render),
-    ] {
+    let mut loops = vec![("teleop 1 kHz cycle", &f.teleop_cycle)];
+    if let Some(task) = &f.task {
+        loops.push(("tracking cycle", &task.tracker_cycle));
+        loops.push(("rendering 3 cameras", &task.render));
+    }
+    for (name, c) in loops {
         s += &format!(
             "  {name:<20} {:8.1} / {:8.1} / {:8.1}, {} of {} over {:.0}\n",
             c.mean_us, c.p99_us, c.max_us, c.over_budget, c.count, c.budget_us
@@ -329,15 +341,18 @@ pub fn text(f: &Figures, changes: &[StateChange]) -> String {
         s += &format!("real-time: {rt}\n");
     }
     s += &format!(
-        "{} dispatches, {} CAN frames ({} missing)\n",
-        f.dispatches, f.can_frames, f.can_missing
+        "{} dispatches; CAN: {} frames, {} messages, {} missing, {} rejected, {} bus errors\n",
+        f.dispatches, f.can_frames, f.can_messages, f.can_missing, f.can_rejected, f.can_bus_errors
     );
     s += &format!("state changes ({}):\n", changes.len());
-    for line in state_change_lines(changes).iter().take(16) {
+    for line in state_change_lines(changes).iter().take(LISTED_CHANGES) {
         s += &format!("  {line}\n");
     }
-    if changes.len() > 16 {
-        s += &format!("  ... {} more in trace.jsonl\n", changes.len() - 16);
+    if changes.len() > LISTED_CHANGES {
+        s += &format!(
+            "  ... {} more in state_changes.txt\n",
+            changes.len() - LISTED_CHANGES
+        );
     }
     let finals: Vec<String> = f
         .final_states
@@ -349,6 +364,49 @@ pub fn text(f: &Figures, changes: &[StateChange]) -> String {
         s += "faults: none\n";
     } else {
         s += &format!("faults ({}): {}\n", f.faults.len(), f.faults.join("; "));
+    }
+    s
+}
+
+/// The task's lines of the summary: insertion, the operator, tracking.
+fn task_text(t: &TaskFigures) -> String {
+    let secs = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("{v:.2} s"));
+    let mut s = format!(
+        "peg {} (task time {}, operator done {})\n",
+        if t.inserted {
+            "inserted"
+        } else {
+            "NOT inserted"
+        },
+        secs(t.task_time_s),
+        secs(t.operator_done_s),
+    );
+    let phases: Vec<String> = t
+        .phases
+        .iter()
+        .map(|(p, at)| format!("{p} {at:.2} s"))
+        .collect();
+    s += &format!("operator phases: {}", phases.join(", "));
+    if let (Some(k), Some(n)) = (t.operator_gain, t.operator_noise_mm) {
+        s += &format!(" (gain {k:.2}, display noise seen {n:.2} mm)");
+    }
+    s += "\n";
+    s += "tracking error against the truth (rms / max):\n";
+    for (name, all, settled) in [
+        ("peg", &t.peg_error, &t.peg_error_settled),
+        ("hole", &t.hole_error, &t.hole_error_settled),
+    ] {
+        s += &format!(
+            "  {name:<4} {:.2} / {:.2} mm, {:.2} / {:.2} deg over {} frames; after {:.1} s: {:.2} / {:.2} mm\n",
+            all.rms_mm,
+            all.max_mm,
+            all.rms_deg,
+            all.max_deg,
+            all.frames,
+            t.settle_s,
+            settled.rms_mm,
+            settled.max_mm
+        );
     }
     s
 }

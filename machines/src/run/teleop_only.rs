@@ -1,25 +1,34 @@
-//! The default scenario: the teleop controller on the runtime's deterministic
-//! scheduler, driving the simulated rig over a virtual CAN bus at 1 kHz.
+//! The teleop controller alone (`--teleop-only`, `scenario = "teleop-only"`):
+//! the supervisor on the runtime driving the simulated rig over a virtual
+//! CAN bus at 1 kHz (the tapping scenario), the real arms on SocketCAN
+//! ([`drive_real`]), or a recorded candump log ([`replay`]).
 //!
 //! The scripted operator presses the deadman and taps on the table; faults
 //! can be injected at set times (a device going silent, bus loss). The run
-//! returns data: the summary, the supervisor's log and its dispatch trace.
+//! returns the same [`Outcome`] as the whole rig, without its task.
 
-use super::config::SafetyLimits;
-use crate::run::hooks::{SharedTimes, TeleopHandback, TimedTeleop};
-use crate::teleop::io::{RigIo, SimCanRig};
-use crate::teleop::supervisor::{Event, Machine, TeleopActions, TeleopConfig, TeleopLog};
+use super::config::{RigScenario, SafetyLimits};
+use super::hooks::{SharedTimes, TeleopHandback, TimedTeleop};
+use super::outcome::{self, Outcome};
+use crate::teleop::io::{ContactEstimate, RigIo};
+use crate::teleop::supervisor::{Event, Machine, TeleopActions, TeleopConfig};
+use crate::wiring::TELEOP;
+use crate::world::devices::SimCanRig;
 use drivers::can::candump::{LogEntry, Replay};
 use drivers::can::{CanLink, Layout};
 use drivers::sim::{OperatorScript, RigConfig};
-use runtime::{Executor, ExecutorKind, Process, StopMode, Timer, TraceRecord, Tracer};
+use runtime::board::BoardReader;
+use runtime::{Executor, ExecutorKind, Process, StopMode, Timer, Tracer};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
+
+/// The accuracy the world's stand-in for a tracker claims (m, one sigma).
+pub const TRACKER_SIGMA: f64 = 0.002;
 
 /// How far below the tool's starting point the table is (m).
 pub const TABLE_BELOW_START: f64 = 0.003;
 
-pub use crate::teleop::io::Injection;
+pub use crate::world::devices::Injection;
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -62,41 +71,6 @@ impl Default for Scenario {
     }
 }
 
-/// A state change of the supervisor.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct StateChange {
-    pub t: f64,
-    pub event: String,
-    pub from: String,
-    pub to: String,
-}
-
-/// What a run produced.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct Outcome {
-    pub seconds: f64,
-    pub final_state: String,
-    pub dispatches: u64,
-    pub state_changes: Vec<StateChange>,
-    pub log: TeleopLog,
-    pub link: drivers::can::LinkCounters,
-    /// Wall-clock time per control cycle on this machine, microseconds: the
-    /// whole loop (supervisor dispatch, numerics, CAN encode/decode and the
-    /// simulated physics). The scheduler's own latency histogram is in
-    /// virtual time, where a dispatch takes none.
-    pub wall_us_per_cycle: f64,
-    /// The executor the controller ran on (`sim` or `threads`).
-    pub executor: &'static str,
-    /// The runtime's metrics of the teleop process (wall clock on `threads`).
-    #[serde(skip)]
-    pub metrics: runtime::ProcessMetrics,
-    #[serde(skip)]
-    pub trace: Vec<TraceRecord>,
-    /// Every frame on the bus, when the scenario recorded them.
-    #[serde(skip)]
-    pub can_log: Vec<LogEntry>,
-}
-
 /// Run `scenario`. `progress` is called about ten times per simulated second
 /// with the simulated time.
 pub fn run(scenario: &Scenario, progress: impl FnMut(f64)) -> Result<Outcome, String> {
@@ -112,17 +86,39 @@ pub fn run(scenario: &Scenario, progress: impl FnMut(f64)) -> Result<Outcome, St
     let teleop = teleop_config(scenario, &config);
     let mut io = SimCanRig::new(config, scenario.layout);
     io.schedule(scenario.injections.clone());
-    if scenario.record_can {
+    let contact = io.stand_in_for_the_tracker(TRACKER_SIGMA);
+    // The recorder is the bus's own log, taken after the run.
+    let recorder = scenario.record_can.then(|| {
         io.bus.start_log("vcan0");
-    }
-    drive(
+        io.bus.clone()
+    });
+    let mut outcome = drive(
         io,
         teleop,
-        scenario.seconds,
-        scenario.cycle_hz,
-        scenario.executor,
+        Drive {
+            seconds: scenario.seconds,
+            cycle_hz: scenario.cycle_hz,
+            executor: scenario.executor,
+            seed: Some(scenario.seed),
+            contact: Some(contact),
+        },
         progress,
-    )
+    )?;
+    if let Some(bus) = recorder {
+        outcome.can_log = bus.take_log();
+    }
+    Ok(outcome)
+}
+
+/// How [`drive`] runs the controller.
+struct Drive {
+    seconds: f64,
+    cycle_hz: f64,
+    executor: ExecutorKind,
+    /// The simulated rig's seed (none for real devices and replays).
+    seed: Option<u64>,
+    /// Where the distance-to-contact estimate comes from, if anywhere.
+    contact: Option<BoardReader<ContactEstimate>>,
 }
 
 /// The controller's settings for `scenario` on a rig built from `rig`.
@@ -155,9 +151,13 @@ pub fn drive_real<IO: RigIo + 'static>(
     drive(
         io,
         teleop,
-        scenario.seconds,
-        scenario.cycle_hz,
-        ExecutorKind::Threads,
+        Drive {
+            seconds: scenario.seconds,
+            cycle_hz: scenario.cycle_hz,
+            executor: ExecutorKind::Threads,
+            seed: None,
+            contact: None,
+        },
         progress,
     )
 }
@@ -178,7 +178,14 @@ pub fn replay(log: Vec<LogEntry>, layout: Layout, seconds: f64) -> Result<Outcom
         link: CanLink::single(Replay::filtered(log, devices_only), layout, leg_mid),
         time: 0.0,
     };
-    drive(io, teleop, seconds, 1000.0, ExecutorKind::Sim, |_| {})
+    let run = Drive {
+        seconds,
+        cycle_hz: 1000.0,
+        executor: ExecutorKind::Sim,
+        seed: None,
+        contact: None,
+    };
+    drive(io, teleop, run, |_| {})
 }
 
 fn is_command(id: u32) -> bool {
@@ -207,51 +214,47 @@ impl RigIo for ReplayRig {
         self.link.bus_mut(0).advance_to(self.time);
         self.link.receive(self.time)
     }
-    fn master(&mut self) -> &mut dyn drivers::MasterDevice {
-        &mut self.link.master
-    }
-    fn slave(&mut self) -> &mut dyn drivers::SlaveDevice {
-        &mut self.link.slave
-    }
-    fn sensor(&mut self) -> &mut dyn drivers::ForceTorqueSensor {
-        &mut self.link.sensor
-    }
     fn time(&self) -> f64 {
         self.time
     }
-    fn distance_to_contact(&self) -> Option<(f64, f64)> {
-        None
-    }
-    fn link_counters(&self) -> drivers::can::LinkCounters {
-        self.link.counters()
-    }
+    crate::rig_devices_on_link!(link);
 }
 
-/// Run the teleop supervisor over `io` for `seconds` on `executor`: the
-/// simulated rig and replays on the virtual clock of `Sim`, real devices
-/// on `Threads` with a real timer at `cycle_hz` (SCHED_FIFO when permitted).
+/// Run the teleop supervisor over `io` as `run` says: the simulated rig
+/// and replays on the virtual clock of `Sim`, real devices on `Threads`
+/// with a real timer at the cycle rate (SCHED_FIFO when permitted).
 fn drive<IO: RigIo + 'static>(
     io: IO,
     teleop: TeleopConfig,
-    seconds: f64,
-    cycle_hz: f64,
-    executor: ExecutorKind,
+    run: Drive,
     mut progress: impl FnMut(f64),
 ) -> Result<Outcome, String> {
+    let Drive {
+        seconds,
+        cycle_hz,
+        executor,
+        seed,
+        contact,
+    } = run;
     let handback = Arc::new(Mutex::new(None::<TeleopHandback>));
-    let actions = TimedTeleop::new(
-        TeleopActions::new(io, teleop),
-        SharedTimes::default(),
-        handback.clone(),
-    );
+    let times = SharedTimes::default();
+    let mut actions = TeleopActions::new(io, teleop);
+    if let Some(contact) = contact {
+        actions = actions.with_contact(contact);
+    }
+    let actions = TimedTeleop::new(actions, times.clone(), handback.clone());
     let tracer = Tracer::ring(1 << 20);
     let mut ex = Executor::new(executor);
+    let notices = ex.notices();
     let period = Duration::from_secs_f64(1.0 / cycle_hz.clamp(1.0, 1e5));
-    let mut process = Process::new(crate::wiring::TELEOP, Machine::new(actions), ())
+    let mut process = Process::new(TELEOP, Machine::new(actions), ())
         .timer(Timer::every(period, Event::Tick, ()))
         .tracer(&tracer);
+    let mut realtime = None;
     if executor == ExecutorKind::Threads {
-        process = process.realtime(runtime::RealTime::default());
+        let rt = runtime::RealTime::default();
+        realtime = Some(runtime::realtime::probe(&rt).describe(&rt));
+        process = process.realtime(rt);
     }
     let address = ex
         .add(process)
@@ -265,41 +268,41 @@ fn drive<IO: RigIo + 'static>(
         ex.run_until(t);
         progress(t.as_secs_f64());
     }
-    let wall = started.elapsed().as_secs_f64();
     // Ask the machine for its log through its own mailbox, then stop.
     let _ = address.post(Event::Shutdown, ());
     ex.settle();
     let _ = ex.shutdown(StopMode::Drain);
+    let wall_s = started.elapsed().as_secs_f64();
     let metrics = address.metrics();
-    let trace = tracer.records_of(crate::wiring::TELEOP);
+    let trace = tracer.records_of(TELEOP);
     let handed = handback
         .lock()
         .map_err(|_| "the teleop log was poisoned".to_string())?
         .take()
         .ok_or("the teleop machine did not report its log")?;
-    let state_changes: Vec<StateChange> = trace
-        .iter()
-        .filter(|r| r.from.is_some() && r.from.as_deref() != Some(&*r.to))
-        .map(|r| StateChange {
-            t: r.t as f64 * 1e-9,
-            event: r.event.as_deref().unwrap_or("").to_string(),
-            from: r.from.as_deref().unwrap_or("").to_string(),
-            to: r.to.to_string(),
-        })
-        .collect();
-    let cycles = handed.log.cycles;
-    let final_state = trace.last().map(|r| r.to.to_string()).unwrap_or_default();
+    let teleop_cycle_us = times
+        .lock()
+        .map_err(|_| "the cycle times were poisoned".to_string())?
+        .teleop_us
+        .clone();
+    let faults = outcome::faults(notices.try_iter(), &handed.log, [], &trace);
     Ok(Outcome {
+        scenario: RigScenario::TeleopOnly,
+        seed,
         seconds,
-        final_state,
-        dispatches: trace.len() as u64,
-        state_changes,
-        log: handed.log,
-        link: handed.link,
-        wall_us_per_cycle: wall * 1e6 / (cycles.max(1) as f64),
+        wall_s,
         executor: executor.name(),
-        metrics,
+        realtime,
+        teleop: handed.log,
+        teleop_cycle_us,
+        link: handed.link,
+        dispatches: trace.len() as u64,
+        state_changes: outcome::state_changes(&trace),
+        final_states: outcome::final_states(&trace),
+        faults,
+        task: None,
+        metrics: vec![(TELEOP.to_string(), metrics)],
         trace,
-        can_log: handed.can_log,
+        can_log: Vec::new(),
     })
 }

@@ -8,16 +8,17 @@
 //! deterministic; on `Threads` the processes run on the wall clock and the
 //! run reads the boards as it goes. Nothing here prints.
 
+use super::config::RigScenario;
+use super::outcome::{self, Outcome, PhaseChange, Sample, Task, TrackingSample};
+use super::scenario::Progress;
 use crate::tracker::supervisor::TrackedPoses;
-use crate::view::ViewFrame;
 use crate::wiring::operator::Glance;
-use crate::wiring::{self, build::look_time};
-use crate::world::io::Truth;
+use crate::wiring::{self, TRACKER, build::look_time};
 use crate::world::layout::{Workcell, WorkcellSpec};
-use drivers::can::{Layout, LinkCounters};
+use drivers::can::Layout;
 use drivers::sim::RigConfig;
 use nalgebra::Isometry3;
-use runtime::{ExecutorKind, ProcessMetrics, StopMode, TraceRecord};
+use runtime::{ExecutorKind, StopMode};
 use std::time::Instant;
 use view::model_operator::{OperatorConfig, Phase};
 
@@ -53,6 +54,8 @@ pub struct WholeRig {
     pub tracker_sigma: f64,
     /// Which executor runs the processes.
     pub executor: ExecutorKind,
+    /// Log every CAN frame (candump format) into the outcome.
+    pub record_can: bool,
 }
 
 impl Default for WholeRig {
@@ -73,6 +76,7 @@ impl Default for WholeRig {
             glance: Glance::default(),
             tracker_sigma: 0.001,
             executor: ExecutorKind::Sim,
+            record_can: false,
         }
     }
 }
@@ -84,128 +88,15 @@ impl WholeRig {
     }
 }
 
-/// What the run looks like now (given to the caller's observer every
-/// operator sample).
-#[derive(Debug, Clone, Copy)]
-pub struct Progress<'a> {
-    /// Simulated time (s).
-    pub t: f64,
-    pub limit_s: f64,
-    pub phase: Phase,
-    /// Each supervisor's state, in the order teleop, tracker, view.
-    pub states: &'a [(&'static str, String); 3],
-    /// What the view controller shows.
-    pub view: &'a ViewFrame,
-    /// The view frame's version: changes when the view controller publishes.
-    pub view_version: u64,
-    /// Latest tracking error of the peg (mm), once tracked.
-    pub peg_error_mm: Option<f64>,
-    /// The simulation's truth (drawn as the arm, the ghost and the force).
-    pub truth: &'a Truth,
-}
-
-/// A change of a supervisor's state.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct StateChange {
-    pub t: f64,
-    pub process: String,
-    pub event: String,
-    pub from: String,
-    pub to: String,
-}
-
-/// The operator entering a phase.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct PhaseChange {
-    pub t: f64,
-    pub phase: Phase,
-}
-
-/// One operator sample of the run.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Sample {
-    pub t: f64,
-    /// The peg's true position and the view controller's displayed one (m).
-    pub peg: [f64; 3],
-    pub peg_shown: Option<[f64; 3]>,
-    /// The peg end's depth below the mouth (m, positive inside) and its
-    /// distance from the hole's axis (m), true.
-    pub depth: f64,
-    pub off_axis: f64,
-    /// Contact force on the peg (N), true.
-    pub contact: f64,
-    pub phase: Phase,
-}
-
-/// The tracking error of one frame set.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct TrackingSample {
-    pub t: f64,
-    /// Translation (mm) and rotation (deg) error of the peg and of the hole.
-    pub peg_mm: f64,
-    pub peg_deg: f64,
-    pub hole_mm: f64,
-    pub hole_deg: f64,
-    /// Whether the tracker measured each (else its prediction stands).
-    pub peg_tracked: bool,
-    pub hole_tracked: bool,
-}
-
-/// Everything a run produced.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct Outcome {
-    pub seed: u64,
-    /// Simulated time run (s).
-    pub seconds: f64,
-    /// The peg ended in the hole at least `inserted_depth` deep (truth).
-    pub inserted: bool,
-    /// When the peg first got that deep (s).
-    pub task_time_s: Option<f64>,
-    /// When the operator judged the task done (s).
-    pub operator_done_s: Option<f64>,
-    /// The operator's adapted gain and the display noise it estimated (m).
-    pub operator_gain: Option<f64>,
-    pub operator_noise_m: Option<f64>,
-    pub phases: Vec<PhaseChange>,
-    /// Peak contact force (truth), wrist force (sensor) and force reflected
-    /// to the master (N).
-    pub peak_contact_n: f64,
-    pub peak_wrist_n: f64,
-    pub peak_reflected_n: f64,
-    /// Wall-clock cost of each cycle (microseconds).
-    pub teleop_cycle_us: Vec<f64>,
-    pub tracker_cycle_us: Vec<f64>,
-    pub render_us: Vec<f64>,
-    /// Wall-clock time of the whole run (s).
-    pub wall_s: f64,
-    pub state_changes: Vec<StateChange>,
-    /// Every fault: the runtime's notices, the teleop log's faults, tracker
-    /// failures, and trace records that ended in an exception or error.
-    pub faults: Vec<String>,
-    /// Each supervisor's final state.
-    pub final_states: Vec<(String, String)>,
-    pub link: LinkCounters,
-    pub dispatches: u64,
-    pub samples: Vec<Sample>,
-    pub tracking: Vec<TrackingSample>,
-    /// Messages the view controller sent the teleop controller.
-    pub view_messages: usize,
-    /// The executor the processes ran on.
-    pub executor: &'static str,
-    /// On `Threads`: what real-time scheduling the teleop thread got.
-    pub realtime: Option<String>,
-    /// Each process's runtime metrics (wall clock on `Threads`, virtual on `Sim`).
-    #[serde(skip)]
-    pub metrics: Vec<(String, ProcessMetrics)>,
-    #[serde(skip)]
-    pub trace: Vec<TraceRecord>,
-}
-
 /// Run `rig`, calling `observe` after every operator sample.
 pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Outcome, String> {
     check(rig)?;
     let started = Instant::now();
     let mut w = wiring::build(rig, rig.executor)?;
+    // The recorder is the virtual bus's own log, taken after the run.
+    if rig.record_can {
+        w.bus.start_log("vcan0");
+    }
     let cell = w.cell.clone();
 
     let mut samples = Vec::new();
@@ -326,37 +217,14 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
         .lock()
         .map_err(|_| "the cycle times were poisoned".to_string())?
         .clone();
-    // Terminations are the Shutdown asked for; faults and recovered panics count.
-    let mut faults: Vec<String> = w
-        .notices
-        .try_iter()
-        .filter(|n| !matches!(n, runtime::Notice::Terminated { .. }))
-        .map(|n| format!("{n:?}"))
-        .collect();
-    faults.extend(handback.log.faults.iter().map(|f| format!("teleop: {f}")));
-    faults.extend(
+    let faults = outcome::faults(
+        w.notices.try_iter(),
+        &handback.log,
         times
             .tracker_failures
             .iter()
-            .map(|f| format!("tracker: {f}")),
-    );
-    faults.extend(
-        trace
-            .iter()
-            // The dialogs raise ordinary events too (Devices-Ready, Locked-On):
-            // only their Exception event, errors and panics are faults.
-            .filter(|r| {
-                matches!(&*r.outcome, "error" | "panic") || r.raised.as_deref() == Some("Exception")
-            })
-            .map(|r| {
-                format!(
-                    "{}: {} at {:.3} s ({})",
-                    r.process,
-                    r.event.as_deref().unwrap_or("start"),
-                    r.t as f64 * 1e-9,
-                    r.outcome
-                )
-            }),
+            .map(|f| format!("{TRACKER}: {f}")),
+        &trace,
     );
     let view_messages = trace
         .iter()
@@ -375,36 +243,43 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
         && cell.inserted(&truth.peg, rig.inserted_depth);
     let status = w.status.get();
     Ok(Outcome {
-        seed: rig.seed,
+        scenario: RigScenario::WholeRig,
+        seed: Some(rig.seed),
         seconds,
-        inserted,
-        task_time_s: task_time,
-        operator_done_s: status.done_at,
-        operator_gain: status.gain,
-        operator_noise_m: status.noise_m,
-        phases,
-        peak_contact_n: truth.peak_contact,
-        peak_wrist_n: handback.log.peak_force,
-        peak_reflected_n: handback.log.peak_reflected,
-        teleop_cycle_us: times.teleop_us,
-        tracker_cycle_us: times.tracker_us,
-        render_us: times.render_us,
         wall_s,
-        state_changes: state_changes(&trace),
-        faults,
-        final_states,
-        link: handback.link,
-        dispatches: trace.len() as u64,
-        samples,
-        tracking,
-        view_messages,
         executor,
         realtime: w.realtime.clone(),
+        teleop: handback.log,
+        teleop_cycle_us: times.teleop_us,
+        link: handback.link,
+        dispatches: trace.len() as u64,
+        state_changes: outcome::state_changes(&trace),
+        final_states,
+        faults,
+        task: Some(Task {
+            inserted,
+            task_time_s: task_time,
+            operator_done_s: status.done_at,
+            operator_gain: status.gain,
+            operator_noise_m: status.noise_m,
+            phases,
+            peak_contact_n: truth.peak_contact,
+            camera_hz: rig.camera_hz,
+            tracker_cycle_us: times.tracker_us,
+            render_us: times.render_us,
+            samples,
+            tracking,
+            view_messages,
+        }),
         metrics,
         trace,
+        can_log: if rig.record_can {
+            w.bus.take_log()
+        } else {
+            Vec::new()
+        },
     })
 }
-
 fn check(rig: &WholeRig) -> Result<(), String> {
     let positive = |what: &str, v: f64| {
         if v.is_finite() && v > 0.0 {
@@ -446,19 +321,4 @@ fn tracking_sample(
         peg_tracked: peg.tracked,
         hole_tracked: hole.tracked,
     })
-}
-
-/// The dispatches that moved a supervisor to another state.
-pub fn state_changes(trace: &[TraceRecord]) -> Vec<StateChange> {
-    trace
-        .iter()
-        .filter(|r| r.from.as_deref().is_some_and(|from| from != &*r.to))
-        .map(|r| StateChange {
-            t: r.t as f64 * 1e-9,
-            process: r.process.to_string(),
-            event: r.event.as_deref().unwrap_or("").to_string(),
-            from: r.from.as_deref().unwrap_or("").to_string(),
-            to: r.to.to_string(),
-        })
-        .collect()
 }

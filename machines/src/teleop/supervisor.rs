@@ -6,7 +6,7 @@
 //! tick and reaches Safe-Hold in the same dispatch; see the `.fsm` file's
 //! header for the states.
 
-use super::io::RigIo;
+use super::io::{ContactEstimate, RigIo};
 use drivers::can::LinkEvent;
 use drivers::{Buttons, SilenceMonitor};
 use force_reflection::{
@@ -14,6 +14,7 @@ use force_reflection::{
 };
 use kinematics::{Joints, Puma560, StewartPlatform};
 use nalgebra::{Isometry3, Vector6};
+use runtime::board::BoardReader;
 use runtime::machine::{ActionError, ActionResult, Ctx};
 
 fsm_macros::machine!("fsm/teleop.fsm");
@@ -125,6 +126,8 @@ pub struct TeleopActions<IO: RigIo> {
     rate_pose: Option<Isometry3<f64>>,
     last_command_z: Option<f64>,
     view: Option<Box<dyn ViewPort>>,
+    /// The tracker's distance-to-contact estimate (impact control brakes on it).
+    contact: Option<BoardReader<ContactEstimate>>,
     /// Cycles between two master samples to the view controller.
     view_sample_every: u64,
     /// The view controller has the master (between Release-Master and the next Reindex).
@@ -150,6 +153,7 @@ impl<IO: RigIo> TeleopActions<IO> {
             rate_pose: None,
             last_command_z: None,
             view: None,
+            contact: None,
             view_sample_every: 40,
             camera_moving: false,
         }
@@ -163,6 +167,14 @@ impl<IO: RigIo> TeleopActions<IO> {
     pub fn with_view(mut self, view: Box<dyn ViewPort>, sample_every: u64) -> Self {
         self.view = Some(view);
         self.view_sample_every = sample_every.max(1);
+        self
+    }
+
+    /// Brake the impact approach on the distance to contact published on
+    /// `contact` (by the tracker, or the world's stand-in for one); without
+    /// it the approach does not brake on proximity.
+    pub fn with_contact(mut self, contact: BoardReader<ContactEstimate>) -> Self {
+        self.contact = Some(contact);
         self
     }
 
@@ -433,7 +445,7 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
 
     fn impact_cycle(&mut self, ctx: &mut C<'_>) -> ActionResult {
         let period = self.config.period_s;
-        let estimate = self.io.distance_to_contact();
+        let estimate = self.contact.as_ref().and_then(|c| c.get());
         let mut reached = false;
         let result = self.teleop_cycle(|me, mut command| {
             if let (Some((distance, sigma)), Some(prev_z)) = (estimate, me.last_command_z) {

@@ -17,7 +17,7 @@ use crate::run::hooks::{
 };
 use crate::run::watch::Watched;
 use crate::run::whole_rig::WholeRig;
-use crate::teleop::io::SimCanRig;
+use crate::teleop::io::ContactEstimate;
 use crate::teleop::supervisor::{
     Event as TeleopEvent, Machine as TeleopMachine, State as TeleopState, TeleopActions,
     TeleopConfig,
@@ -30,7 +30,8 @@ use crate::view::{
     Event as ViewEvent, Machine as ViewMachine, State as ViewState, ViewActions, ViewConfig,
     ViewFrame, ViewInput,
 };
-use crate::world::io::{ContactEstimate, HandInput, Truth, WorkcellIo};
+use crate::world::devices::SimCanRig;
+use crate::world::io::{HandInput, Truth, WorkcellIo};
 use crate::world::layout::Workcell;
 use crate::world::operator::{HandMapping, operator_config};
 use drivers::sim::RigConfig;
@@ -74,6 +75,8 @@ pub struct Wired {
     pub peg_index: usize,
     /// On `Threads`: what real-time scheduling the teleop thread gets here.
     pub realtime: Option<String>,
+    /// The virtual CAN bus between teleop and the devices (its log records the frames).
+    pub bus: drivers::can::VirtualBus,
 }
 
 /// Each supervisor's state, as it runs.
@@ -146,16 +149,13 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
 
     // teleop: the controller on the devices (the simulated rig behind its
     // virtual CAN bus), the hand on the master, the tracker's contact.
-    let io = WorkcellIo::new(
-        SimCanRig::new(rig_config.clone(), rig.layout),
-        hand_in,
-        truth_out,
-        cell.tool_to_peg(),
-    )
-    .with_contact(contact_in);
+    let devices = SimCanRig::new(rig_config.clone(), rig.layout);
+    let bus = devices.bus.clone();
+    let io = WorkcellIo::new(devices, hand_in, truth_out, cell.tool_to_peg());
     let sample_every = (1.0 / (VIEW_SAMPLE_HZ * teleop_config.period_s)).round() as u64;
     let handback = Arc::new(Mutex::new(None::<TeleopHandback>));
     let actions = TeleopActions::new(io, teleop_config)
+        .with_contact(contact_in)
         .with_view(Box::new(ToView(to_view.clone())), sample_every);
     let (teleop_machine, teleop_state) = Watched::new(TeleopMachine::new(TimedTeleop::new(
         actions,
@@ -330,6 +330,7 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
         hole_index,
         peg_index,
         realtime,
+        bus,
     })
 }
 

@@ -314,7 +314,7 @@ mod tests {
         }
     }
 
-    type NoTeleop = crate::teleop::supervisor::TeleopActions<crate::teleop::io::DirectSimRig>;
+    type NoTeleop = crate::teleop::supervisor::TeleopActions<crate::world::devices::DirectSimRig>;
     type NoView = crate::view::ViewActions<crate::view::RecordedLink>;
 
     #[test]

@@ -7,9 +7,11 @@
 //! ([`HandInput`], written by the operator) at the start of each control
 //! cycle and publishes the [`Truth`] after the physics has stepped; the
 //! distance to contact the impact control brakes on is the tracker's
-//! ([`ContactEstimate`], from the tracked poses), never the truth.
+//! (`crate::teleop::io::ContactEstimate`, from the tracked poses), never
+//! the truth.
 
-use crate::teleop::io::{RigIo, SimCanRig};
+use crate::teleop::io::RigIo;
+use crate::world::devices::SimCanRig;
 use drivers::Buttons;
 use drivers::can::{LinkCounters, LinkEvent};
 use drivers::sim::OperatorScript;
@@ -25,10 +27,6 @@ pub struct HandInput {
     pub trigger: bool,
     pub reindex: bool,
 }
-
-/// The tracker's prediction of the tool's distance to contact below it and
-/// its standard deviation (m), from the tracked poses.
-pub type ContactEstimate = Option<(f64, f64)>;
 
 /// The simulation's truth after a control cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -48,7 +46,6 @@ pub struct Truth {
 /// [`SimCanRig`] with the hand and truth boards.
 pub struct WorkcellIo {
     pub rig: SimCanRig,
-    contact: Option<BoardReader<ContactEstimate>>,
     hand: BoardReader<HandInput>,
     hand_version: u64,
     truth: BoardWriter<Truth>,
@@ -67,7 +64,6 @@ impl WorkcellIo {
     ) -> Self {
         let mut io = WorkcellIo {
             rig,
-            contact: None,
             hand,
             hand_version: 0,
             truth,
@@ -77,12 +73,6 @@ impl WorkcellIo {
         io.put_hand(&HandInput::default());
         io.publish_truth();
         io
-    }
-
-    /// Take the distance to contact from the tracker's `contact` board.
-    pub fn with_contact(mut self, contact: BoardReader<ContactEstimate>) -> Self {
-        self.contact = Some(contact);
-        self
     }
 
     /// The hand aims for home + `offset` from now on: a reach that has
@@ -142,10 +132,6 @@ impl RigIo for WorkcellIo {
 
     fn time(&self) -> f64 {
         self.rig.time()
-    }
-
-    fn distance_to_contact(&self) -> Option<(f64, f64)> {
-        self.contact.as_ref().and_then(|c| c.get())
     }
 
     fn link_counters(&self) -> LinkCounters {

@@ -2,10 +2,12 @@
 //! touch, and the person at the master.
 //!
 //! - [`layout`]: the workcell's geometry (peg, block and hole, cameras, contact);
-//! - [`io`]: the simulated devices with the hand and truth boards;
+//! - [`devices`]: the simulated devices, directly or on a virtual CAN bus;
+//! - [`io`]: the whole rig's devices with the hand and truth boards;
 //! - [`operator`]: the model operator's settings and the hand-to-master mapping;
 //! - [`display`]: what the web viewer is given.
 
+pub mod devices;
 pub mod display;
 pub mod io;
 pub mod layout;

@@ -1,0 +1,281 @@
+//! The simulated rig's devices as the teleop controller reaches them: the
+//! devices called directly ([`DirectSimRig`], the reference) or as nodes on
+//! a virtual CAN bus ([`SimCanRig`], exactly as the real rig is reached),
+//! with faults injected at set times.
+//!
+//! The simulation's truth stays here. A rig with no tracker (the teleop
+//! controller alone) gets its distance-to-contact estimate from
+//! [`ContactStandIn`], which publishes the true gap on the same board type
+//! the tracker publishes on in the whole rig.
+
+use crate::teleop::io::{ContactEstimate, RigIo};
+use drivers::can::{
+    BusError, CanLink, Faults, Layout, LinkCounters, LinkEvent, SimCanDevices, VirtualBus,
+    VirtualNode,
+};
+use drivers::sim::{RigConfig, SimFaults, SimRig};
+use drivers::{ForceTorqueSensor, MasterDevice, SlaveDevice};
+use runtime::board::{BoardReader, BoardWriter, board};
+
+/// The tracker's place for rigs without one: the true gap below the tool,
+/// published with the standard deviation a tracker would claim.
+pub struct ContactStandIn {
+    out: BoardWriter<ContactEstimate>,
+    sigma: f64,
+}
+
+impl ContactStandIn {
+    /// The stand-in and the board the controller reads (empty until the
+    /// first publish).
+    pub fn new(sigma: f64) -> (Self, BoardReader<ContactEstimate>) {
+        let (out, reader) = board(None);
+        (ContactStandIn { out, sigma }, reader)
+    }
+
+    /// The gap below the tool of `rig` now, if anything is below it.
+    pub fn publish(&mut self, rig: &SimRig) {
+        let (tip, _) = rig.slave.arm.tip();
+        let gap = rig.environment.gap_below(&tip);
+        self.out.publish(gap.map(|g| (g, self.sigma)));
+    }
+}
+
+/// A fault injected at a time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Injection {
+    /// Devices go silent (or come back).
+    Devices(SimFaults),
+    /// Loss, delay and jitter on the bus.
+    Bus(Faults),
+    /// The master reports these buttons instead of the operator's (`None`: the operator's again).
+    Buttons(Option<drivers::Buttons>),
+}
+
+/// The simulated rig's devices called directly, no bus in between: the
+/// reference the CAN path is compared against.
+pub struct DirectSimRig {
+    pub rig: SimRig,
+    contact: Option<ContactStandIn>,
+}
+
+impl DirectSimRig {
+    pub fn new(config: RigConfig) -> Self {
+        DirectSimRig {
+            rig: SimRig::new(config),
+            contact: None,
+        }
+    }
+}
+
+impl RigIo for DirectSimRig {
+    /// Commands were applied when they were given: step the physics.
+    fn exchange(&mut self) -> Vec<LinkEvent> {
+        self.rig.step();
+        if let Some(c) = self.contact.as_mut() {
+            c.publish(&self.rig);
+        }
+        Vec::new()
+    }
+
+    fn master(&mut self) -> &mut dyn MasterDevice {
+        &mut self.rig.master
+    }
+
+    fn slave(&mut self) -> &mut dyn SlaveDevice {
+        &mut self.rig.slave
+    }
+
+    fn sensor(&mut self) -> &mut dyn ForceTorqueSensor {
+        &mut self.rig.sensor
+    }
+
+    fn time(&self) -> f64 {
+        self.rig.time()
+    }
+
+    fn link_counters(&self) -> LinkCounters {
+        LinkCounters::default()
+    }
+}
+
+/// How a controller reaches the simulated devices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Transport {
+    /// Calling the device traits of the simulated rig.
+    Direct,
+    /// Through the virtual CAN bus: frames encoded by the simulated devices'
+    /// nodes, decoded by the controller's [`CanLink`], in this layout.
+    Can(Layout),
+}
+
+/// The simulated rig behind either transport, with its ground truth at hand
+/// (contact force, tool position) for the experiments to measure.
+pub enum SimIo {
+    Direct(Box<DirectSimRig>),
+    Can(Box<SimCanRig>),
+}
+
+impl SimIo {
+    /// A rig whose first readings are already at the controller: over CAN
+    /// the devices publish their initial samples once (no physics step), as
+    /// the direct devices hold theirs from the start.
+    pub fn new(config: RigConfig, transport: Transport) -> Self {
+        match transport {
+            Transport::Direct => SimIo::Direct(Box::new(DirectSimRig::new(config))),
+            Transport::Can(layout) => {
+                let mut rig = SimCanRig::new(config, layout);
+                rig.prime();
+                SimIo::Can(Box::new(rig))
+            }
+        }
+    }
+
+    /// The simulated rig itself.
+    pub fn rig(&self) -> &SimRig {
+        match self {
+            SimIo::Direct(d) => &d.rig,
+            SimIo::Can(c) => &c.devices.rig,
+        }
+    }
+
+    /// Publish the tool's true distance to contact after every step (see
+    /// [`ContactStandIn`]).
+    pub fn stand_in_for_the_tracker(&mut self, sigma: f64) -> BoardReader<ContactEstimate> {
+        match self {
+            SimIo::Direct(d) => {
+                let (mut stand_in, reader) = ContactStandIn::new(sigma);
+                stand_in.publish(&d.rig);
+                d.contact = Some(stand_in);
+                reader
+            }
+            SimIo::Can(c) => c.stand_in_for_the_tracker(sigma),
+        }
+    }
+
+    fn io(&mut self) -> &mut dyn RigIo {
+        match self {
+            SimIo::Direct(d) => d.as_mut(),
+            SimIo::Can(c) => c.as_mut(),
+        }
+    }
+
+    fn io_ref(&self) -> &dyn RigIo {
+        match self {
+            SimIo::Direct(d) => d.as_ref(),
+            SimIo::Can(c) => c.as_ref(),
+        }
+    }
+}
+
+impl RigIo for SimIo {
+    fn exchange(&mut self) -> Vec<LinkEvent> {
+        self.io().exchange()
+    }
+    fn master(&mut self) -> &mut dyn MasterDevice {
+        self.io().master()
+    }
+    fn slave(&mut self) -> &mut dyn SlaveDevice {
+        self.io().slave()
+    }
+    fn sensor(&mut self) -> &mut dyn ForceTorqueSensor {
+        self.io().sensor()
+    }
+    fn time(&self) -> f64 {
+        self.io_ref().time()
+    }
+    fn link_counters(&self) -> LinkCounters {
+        self.io_ref().link_counters()
+    }
+}
+
+/// The simulated rig on a virtual CAN bus.
+pub struct SimCanRig {
+    pub bus: VirtualBus,
+    pub link: CanLink<VirtualNode>,
+    pub devices: SimCanDevices,
+    contact: Option<ContactStandIn>,
+    /// Injections still to come, in time order.
+    pending: Vec<(f64, Injection)>,
+}
+
+impl SimCanRig {
+    pub fn new(config: RigConfig, layout: Layout) -> Self {
+        let bus = VirtualBus::new(config.seed ^ 0xCA4);
+        let rig = SimRig::new(config);
+        let leg_mid = rig.master.arm.legs();
+        let link = CanLink::single(bus.attach(), layout, leg_mid);
+        let devices = SimCanDevices::new(rig, vec![bus.attach()], layout, leg_mid);
+        SimCanRig {
+            bus,
+            link,
+            devices,
+            contact: None,
+            pending: Vec::new(),
+        }
+    }
+
+    /// Deliver the devices' current samples to the controller without
+    /// stepping the physics (the readings a rig has before its first cycle).
+    pub fn prime(&mut self) {
+        self.devices.publish();
+        self.link.receive(self.devices.rig.time());
+    }
+
+    /// Publish the tool's true distance to contact after every step, as
+    /// the tracker of a rig that has one would (see [`ContactStandIn`]).
+    pub fn stand_in_for_the_tracker(&mut self, sigma: f64) -> BoardReader<ContactEstimate> {
+        let (mut stand_in, reader) = ContactStandIn::new(sigma);
+        stand_in.publish(&self.devices.rig);
+        self.contact = Some(stand_in);
+        reader
+    }
+
+    /// Apply `injections` (time in s, any order) when the rig reaches them.
+    pub fn schedule(&mut self, mut injections: Vec<(f64, Injection)>) {
+        injections.sort_by(|a, b| a.0.total_cmp(&b.0));
+        self.pending = injections;
+    }
+
+    fn apply_due(&mut self) {
+        let t = self.time();
+        let due = self.pending.iter().take_while(|(at, _)| *at <= t).count();
+        for (_, inj) in self.pending.drain(..due).collect::<Vec<_>>() {
+            match inj {
+                Injection::Devices(f) => self.set_device_faults(f),
+                Injection::Bus(f) => self.set_bus_faults(f),
+                Injection::Buttons(b) => self.devices.buttons_override = b,
+            }
+        }
+    }
+
+    /// Inject device silence (as an unplugged node).
+    pub fn set_device_faults(&mut self, faults: SimFaults) {
+        self.devices.rig.faults = faults;
+    }
+
+    /// Inject loss, delay and jitter on the bus.
+    pub fn set_bus_faults(&self, faults: Faults) {
+        self.bus.set_faults(faults);
+    }
+}
+
+impl RigIo for SimCanRig {
+    fn exchange(&mut self) -> Vec<LinkEvent> {
+        self.apply_due();
+        let mut events = Vec::new();
+        if let Err(e) = self.link.begin_cycle() {
+            events.push(LinkEvent::Bus(BusError::Io(e.to_string())));
+        }
+        self.devices.step();
+        if let Some(c) = self.contact.as_mut() {
+            c.publish(&self.devices.rig);
+        }
+        events.extend(self.link.receive(self.devices.rig.time()));
+        events
+    }
+
+    fn time(&self) -> f64 {
+        self.devices.rig.time()
+    }
+    crate::rig_devices_on_link!(link);
+}
