@@ -136,6 +136,8 @@ fn seconds(text: &str) -> Result<f64, String> {
 }
 
 /// What the command line (and rig.toml) asks to run.
+// One is made per run: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
 enum Job {
     WholeRig(whole_rig::WholeRig),
     /// The teleop controller alone, as the file says, or the tapping scenario.

@@ -88,8 +88,10 @@ fn the_file_says_what_runs_so_the_flags_that_would_are_usage_errors() {
 #[test]
 fn durations_that_would_overflow_the_clock_are_usage_errors() {
     for bad in ["inf", "1e20", "nan", "-1", "0"] {
-        usage_error(&["--teleop-only", "--seconds", bad], &["--seconds"]);
-        usage_error(&["--task-limit", bad], &["--task-limit"]);
+        let seconds = format!("--seconds={bad}");
+        usage_error(&["--teleop-only", &seconds], &["--seconds"]);
+        let limit = format!("--task-limit={bad}");
+        usage_error(&[&limit], &["--task-limit"]);
     }
 }
 
