@@ -1,34 +1,42 @@
-//! What the teleop supervisor's actions talk to: the three devices, the link
-//! that carries them, and the tracker's distance-to-contact estimate.
+//! The simulated rig's devices as the teleop controller reaches them: the
+//! devices called directly ([`DirectSimRig`], the reference) or as nodes on
+//! a virtual CAN bus ([`SimCanRig`], exactly as the real rig is reached),
+//! with faults injected at set times.
 //!
-//! [`SimCanRig`] is the default: the simulated rig's devices as nodes on a
-//! virtual CAN bus, reached through [`CanLink`] exactly as the real rig is.
+//! The simulation's truth stays here. A rig with no tracker (the teleop
+//! controller alone) gets its distance-to-contact estimate from
+//! [`ContactStandIn`], which publishes the true gap on the same board type
+//! the tracker publishes on in the whole rig.
 
+use crate::teleop::io::{ContactEstimate, RigIo};
 use drivers::can::{
     BusError, CanLink, Faults, Layout, LinkCounters, LinkEvent, SimCanDevices, VirtualBus,
     VirtualNode,
 };
 use drivers::sim::{RigConfig, SimFaults, SimRig};
 use drivers::{ForceTorqueSensor, MasterDevice, SlaveDevice};
+use runtime::board::{BoardReader, BoardWriter, board};
 
-/// The devices as the supervisor sees them.
-pub trait RigIo: Send {
-    /// Send this cycle's commands and the sync, let the devices answer, and
-    /// receive their readings. Returns the link's fault events.
-    fn exchange(&mut self) -> Vec<LinkEvent>;
-    fn master(&mut self) -> &mut dyn MasterDevice;
-    fn slave(&mut self) -> &mut dyn SlaveDevice;
-    fn sensor(&mut self) -> &mut dyn ForceTorqueSensor;
-    /// Seconds since the rig started.
-    fn time(&self) -> f64;
-    /// The tracker's estimate of the tool's distance to contact below it and
-    /// its standard deviation (m), when it has one.
-    fn distance_to_contact(&self) -> Option<(f64, f64)>;
-    /// The link's running fault counts.
-    fn link_counters(&self) -> LinkCounters;
-    /// The CAN frames logged so far, when the link logs them.
-    fn take_can_log(&mut self) -> Vec<drivers::can::candump::LogEntry> {
-        Vec::new()
+/// The tracker's place for rigs without one: the true gap below the tool,
+/// published with the standard deviation a tracker would claim.
+pub struct ContactStandIn {
+    out: BoardWriter<ContactEstimate>,
+    sigma: f64,
+}
+
+impl ContactStandIn {
+    /// The stand-in and the board the controller reads (empty until the
+    /// first publish).
+    pub fn new(sigma: f64) -> (Self, BoardReader<ContactEstimate>) {
+        let (out, reader) = board(None);
+        (ContactStandIn { out, sigma }, reader)
+    }
+
+    /// The gap below the tool of `rig` now, if anything is below it.
+    pub fn publish(&mut self, rig: &SimRig) {
+        let (tip, _) = rig.slave.arm.tip();
+        let gap = rig.environment.gap_below(&tip);
+        self.out.publish(gap.map(|g| (g, self.sigma)));
     }
 }
 
@@ -47,15 +55,14 @@ pub enum Injection {
 /// reference the CAN path is compared against.
 pub struct DirectSimRig {
     pub rig: SimRig,
-    /// Standard deviation of the simulated tracker's distance estimate (m).
-    pub tracker_sigma: f64,
+    contact: Option<ContactStandIn>,
 }
 
 impl DirectSimRig {
     pub fn new(config: RigConfig) -> Self {
         DirectSimRig {
             rig: SimRig::new(config),
-            tracker_sigma: 0.002,
+            contact: None,
         }
     }
 }
@@ -64,6 +71,9 @@ impl RigIo for DirectSimRig {
     /// Commands were applied when they were given: step the physics.
     fn exchange(&mut self) -> Vec<LinkEvent> {
         self.rig.step();
+        if let Some(c) = self.contact.as_mut() {
+            c.publish(&self.rig);
+        }
         Vec::new()
     }
 
@@ -81,14 +91,6 @@ impl RigIo for DirectSimRig {
 
     fn time(&self) -> f64 {
         self.rig.time()
-    }
-
-    fn distance_to_contact(&self) -> Option<(f64, f64)> {
-        let (tip, _) = self.rig.slave.arm.tip();
-        self.rig
-            .environment
-            .gap_below(&tip)
-            .map(|gap| (gap, self.tracker_sigma))
     }
 
     fn link_counters(&self) -> LinkCounters {
@@ -136,6 +138,20 @@ impl SimIo {
         }
     }
 
+    /// Publish the tool's true distance to contact after every step (see
+    /// [`ContactStandIn`]).
+    pub fn stand_in_for_the_tracker(&mut self, sigma: f64) -> BoardReader<ContactEstimate> {
+        match self {
+            SimIo::Direct(d) => {
+                let (mut stand_in, reader) = ContactStandIn::new(sigma);
+                stand_in.publish(&d.rig);
+                d.contact = Some(stand_in);
+                reader
+            }
+            SimIo::Can(c) => c.stand_in_for_the_tracker(sigma),
+        }
+    }
+
     fn io(&mut self) -> &mut dyn RigIo {
         match self {
             SimIo::Direct(d) => d.as_mut(),
@@ -167,9 +183,6 @@ impl RigIo for SimIo {
     fn time(&self) -> f64 {
         self.io_ref().time()
     }
-    fn distance_to_contact(&self) -> Option<(f64, f64)> {
-        self.io_ref().distance_to_contact()
-    }
     fn link_counters(&self) -> LinkCounters {
         self.io_ref().link_counters()
     }
@@ -180,8 +193,7 @@ pub struct SimCanRig {
     pub bus: VirtualBus,
     pub link: CanLink<VirtualNode>,
     pub devices: SimCanDevices,
-    /// Standard deviation of the simulated tracker's distance estimate (m).
-    pub tracker_sigma: f64,
+    contact: Option<ContactStandIn>,
     /// Injections still to come, in time order.
     pending: Vec<(f64, Injection)>,
 }
@@ -197,7 +209,7 @@ impl SimCanRig {
             bus,
             link,
             devices,
-            tracker_sigma: 0.002,
+            contact: None,
             pending: Vec::new(),
         }
     }
@@ -207,6 +219,15 @@ impl SimCanRig {
     pub fn prime(&mut self) {
         self.devices.publish();
         self.link.receive(self.devices.rig.time());
+    }
+
+    /// Publish the tool's true distance to contact after every step, as
+    /// the tracker of a rig that has one would (see [`ContactStandIn`]).
+    pub fn stand_in_for_the_tracker(&mut self, sigma: f64) -> BoardReader<ContactEstimate> {
+        let (mut stand_in, reader) = ContactStandIn::new(sigma);
+        stand_in.publish(&self.devices.rig);
+        self.contact = Some(stand_in);
+        reader
     }
 
     /// Apply `injections` (time in s, any order) when the rig reaches them.
@@ -246,122 +267,15 @@ impl RigIo for SimCanRig {
             events.push(LinkEvent::Bus(BusError::Io(e.to_string())));
         }
         self.devices.step();
+        if let Some(c) = self.contact.as_mut() {
+            c.publish(&self.devices.rig);
+        }
         events.extend(self.link.receive(self.devices.rig.time()));
         events
-    }
-
-    fn master(&mut self) -> &mut dyn MasterDevice {
-        &mut self.link.master
-    }
-
-    fn slave(&mut self) -> &mut dyn SlaveDevice {
-        &mut self.link.slave
-    }
-
-    fn sensor(&mut self) -> &mut dyn ForceTorqueSensor {
-        &mut self.link.sensor
     }
 
     fn time(&self) -> f64 {
         self.devices.rig.time()
     }
-
-    fn distance_to_contact(&self) -> Option<(f64, f64)> {
-        let (tip, _) = self.devices.rig.slave.arm.tip();
-        self.devices
-            .rig
-            .environment
-            .gap_below(&tip)
-            .map(|gap| (gap, self.tracker_sigma))
-    }
-
-    fn link_counters(&self) -> LinkCounters {
-        self.link.counters()
-    }
-
-    fn take_can_log(&mut self) -> Vec<drivers::can::candump::LogEntry> {
-        self.bus.take_log()
-    }
-}
-
-/// The real rig: the controller's end of the CAN link on SocketCAN
-/// interfaces, on the wall clock. The 1 kHz timer of the `Threads`
-/// executor paces it: each exchange reads what the devices answered to the
-/// last cycle's sync, then sends this cycle's commands and sync.
-#[cfg(feature = "socketcan")]
-pub struct SocketCanRig {
-    pub link: CanLink<drivers::can::socket::SocketBus>,
-    start: std::time::Instant,
-}
-
-#[cfg(feature = "socketcan")]
-impl SocketCanRig {
-    /// Open one interface (every frame) or two (master side, slave side).
-    pub fn open(interfaces: &[String], layout: Layout, cycle_hz: f64) -> Result<Self, String> {
-        use drivers::can::socket::SocketBus;
-        let open = |name: &String| {
-            SocketBus::open(name).map_err(|e| {
-                format!(
-                    "{e} (does the interface exist and is it up? `ip link show {name}`; \
-                     docs/CAN.md, Real interfaces)"
-                )
-            })
-        };
-        // The rig's nominal master: the frames carry extensions from mid-stroke.
-        let leg_mid = drivers::sim::MasterArm::at_home(RigConfig::default().master).legs();
-        let link = match interfaces {
-            [one] => CanLink::single(open(one)?, layout, leg_mid),
-            [master, slave] => CanLink::split(open(master)?, open(slave)?, layout, leg_mid),
-            _ => {
-                return Err(format!(
-                    "give one or two CAN interfaces, not {}",
-                    interfaces.len()
-                ));
-            }
-        };
-        if !(cycle_hz.is_finite() && cycle_hz > 0.0) {
-            return Err(format!("bad cycle rate {cycle_hz} Hz"));
-        }
-        Ok(SocketCanRig {
-            link,
-            start: std::time::Instant::now(),
-        })
-    }
-}
-
-#[cfg(feature = "socketcan")]
-impl RigIo for SocketCanRig {
-    fn exchange(&mut self) -> Vec<LinkEvent> {
-        let mut events = self.link.receive(self.time());
-        if let Err(e) = self.link.begin_cycle() {
-            events.push(LinkEvent::Bus(BusError::Io(e.to_string())));
-        }
-        events
-    }
-
-    fn master(&mut self) -> &mut dyn MasterDevice {
-        &mut self.link.master
-    }
-
-    fn slave(&mut self) -> &mut dyn SlaveDevice {
-        &mut self.link.slave
-    }
-
-    fn sensor(&mut self) -> &mut dyn ForceTorqueSensor {
-        &mut self.link.sensor
-    }
-
-    fn time(&self) -> f64 {
-        self.start.elapsed().as_secs_f64()
-    }
-
-    /// No tracker on the real rig yet: no distance estimate, so the impact
-    /// approach does not brake on proximity.
-    fn distance_to_contact(&self) -> Option<(f64, f64)> {
-        None
-    }
-
-    fn link_counters(&self) -> LinkCounters {
-        self.link.counters()
-    }
+    crate::rig_devices_on_link!(link);
 }

@@ -7,15 +7,17 @@
 //! Only glue: every action is forwarded unchanged to the supervisor's own
 //! actions (`rig::teleop::TeleopActions`, `tracker::supervisor::TrackerActions`).
 
-use crate::rig::io::RigIo;
-use crate::rig::teleop::{self as teleop_sup, Event as TeleopEvent, TeleopActions, TeleopLog};
+use crate::teleop::io::ContactEstimate;
+use crate::teleop::io::RigIo;
+use crate::teleop::supervisor::{
+    self as teleop_sup, Event as TeleopEvent, TeleopActions, TeleopLog,
+};
 use crate::tracker::supervisor::TrackedPoses;
 use crate::tracker::supervisor::{
     Event as TrackerEvent, TrackerActions, TrackerInput, tracker as tracker_fsm,
 };
 use crate::view::{Event as ViewEvent, ObjectPose, ViewInput};
 use crate::wiring::ports::Late;
-use crate::workcell::io::ContactEstimate;
 use drivers::can::LinkCounters;
 use nalgebra::Isometry3;
 use runtime::board::{BoardReader, BoardWriter};
@@ -28,8 +30,6 @@ use std::time::{Duration, Instant};
 pub struct TeleopHandback {
     pub log: TeleopLog,
     pub link: LinkCounters,
-    /// The CAN frames logged, when the link logs them.
-    pub can_log: Vec<drivers::can::candump::LogEntry>,
 }
 
 /// Wall-clock time of each cycle (microseconds), per supervisor.
@@ -143,7 +143,6 @@ impl<IO: RigIo> teleop_sup::teleop::Actions for TimedTeleop<IO> {
                 *out = Some(TeleopHandback {
                     log: self.actions.log.clone(),
                     link: self.actions.io.link_counters(),
-                    can_log: self.actions.io.take_can_log(),
                 });
             }
         }
