@@ -8,6 +8,7 @@
 
 use super::candump::LogEntry;
 use super::frame::CanFrame;
+use crate::faults::Corruption;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
@@ -44,11 +45,15 @@ pub trait CanBus: Send {
     fn try_recv(&mut self) -> Result<Option<Received>, BusError>;
 }
 
-/// Loss, delay and error injection on a virtual bus.
+/// Loss, corruption, delay and error injection on a virtual bus.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Faults {
     /// Probability that a frame is lost for every receiver.
     pub loss: f64,
+    /// Probability that a frame reaches every receiver damaged.
+    pub corrupt: f64,
+    /// How a corrupted frame is damaged.
+    pub corruption: Corruption,
     /// Delivery delay, seconds.
     pub delay: f64,
     /// Extra uniformly distributed delay, seconds.
@@ -59,10 +64,28 @@ impl Default for Faults {
     fn default() -> Self {
         Faults {
             loss: 0.0,
+            corrupt: 0.0,
+            corruption: Corruption::default(),
             delay: 0.0,
             jitter: 0.0,
         }
     }
+}
+
+/// What one node put on the bus and what reached it: the per-link
+/// accounting that shows nothing is lost but what a fault dropped.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct NodeCounts {
+    /// Frames this node transmitted.
+    pub sent: u64,
+    /// Of those, frames the injected loss dropped.
+    pub lost: u64,
+    /// Of those, frames the injected corruption damaged.
+    pub corrupted: u64,
+    /// Frames queued for this node (every other node's, after loss).
+    pub delivered: u64,
+    /// Frames this node took off the bus.
+    pub received: u64,
 }
 
 struct Pending {
@@ -80,6 +103,7 @@ struct Inner {
     log: Option<(String, Vec<LogEntry>)>,
     sent: u64,
     lost: u64,
+    nodes: Vec<NodeCounts>,
 }
 
 /// An in-process CAN bus; cheap to clone (all clones are the same bus).
@@ -107,6 +131,7 @@ impl VirtualBus {
                 log: None,
                 sent: 0,
                 lost: 0,
+                nodes: Vec::new(),
             })),
         }
     }
@@ -122,6 +147,7 @@ impl VirtualBus {
         let mut inner = self.lock();
         inner.queues.push(VecDeque::new());
         inner.errors.push(None);
+        inner.nodes.push(NodeCounts::default());
         VirtualNode {
             bus: self.clone(),
             index: inner.queues.len() - 1,
@@ -167,6 +193,11 @@ impl VirtualBus {
         (inner.sent, inner.lost)
     }
 
+    /// What node `index` (in order of attachment, from 0) sent and received.
+    pub fn node_counts(&self, index: usize) -> NodeCounts {
+        self.lock().nodes.get(index).copied().unwrap_or_default()
+    }
+
     fn transmit(&self, from: usize, frame: &CanFrame) {
         let mut inner = self.lock();
         let Inner {
@@ -177,9 +208,11 @@ impl VirtualBus {
             log,
             sent,
             lost,
+            nodes,
             ..
         } = &mut *inner;
         *sent += 1;
+        nodes[from].sent += 1;
         if let Some((iface, entries)) = log {
             entries.push(LogEntry {
                 timestamp: *now,
@@ -189,8 +222,15 @@ impl VirtualBus {
         }
         if faults.loss > 0.0 && rng.random::<f64>() < faults.loss {
             *lost += 1;
+            nodes[from].lost += 1;
             return;
         }
+        let frame = if faults.corrupt > 0.0 && rng.random::<f64>() < faults.corrupt {
+            nodes[from].corrupted += 1;
+            faults.corruption.apply(frame)
+        } else {
+            *frame
+        };
         let jitter = if faults.jitter > 0.0 {
             rng.random::<f64>() * faults.jitter
         } else {
@@ -201,7 +241,8 @@ impl VirtualBus {
             if i != from {
                 // Keep each queue in delivery order (jitter may reorder).
                 let pos = q.iter().rposition(|p| p.at <= at).map_or(0, |p| p + 1);
-                q.insert(pos, Pending { at, frame: *frame });
+                q.insert(pos, Pending { at, frame });
+                nodes[i].delivered += 1;
             }
         }
     }
@@ -213,13 +254,17 @@ impl VirtualBus {
         }
         let now = inner.now;
         let q = &mut inner.queues[node];
-        match q.front() {
-            Some(p) if p.at <= now + 1e-12 => Ok(q.pop_front().map(|p| Received {
+        let got = match q.front() {
+            Some(p) if p.at <= now + 1e-12 => q.pop_front().map(|p| Received {
                 frame: p.frame,
                 timestamp: p.at,
-            })),
-            _ => Ok(None),
+            }),
+            _ => None,
+        };
+        if got.is_some() {
+            inner.nodes[node].received += 1;
         }
+        Ok(got)
     }
 }
 
@@ -227,6 +272,11 @@ impl VirtualNode {
     /// The bus this node is on.
     pub fn bus(&self) -> &VirtualBus {
         &self.bus
+    }
+
+    /// This node's place on its bus (0 for the first attached).
+    pub fn index(&self) -> usize {
+        self.index
     }
 }
 
@@ -300,6 +350,33 @@ mod tests {
         assert_eq!(got as u64 + lost, 4000);
         assert!((800..1200).contains(&lost), "{lost}");
         assert_eq!(run(7).0, got, "same seed, same losses");
+    }
+
+    #[test]
+    fn corruption_and_loss_are_counted_per_node() {
+        let bus = VirtualBus::new(3);
+        bus.set_faults(Faults {
+            loss: 0.1,
+            corrupt: 0.2,
+            corruption: Corruption::BadLength,
+            ..Faults::default()
+        });
+        let (mut a, mut b) = (bus.attach(), bus.attach());
+        let mut damaged = 0;
+        for i in 0..2000 {
+            a.send(&frame(i % 0x7FF)).unwrap();
+            while let Some(r) = b.try_recv().unwrap() {
+                damaged += usize::from(r.frame.is_empty());
+            }
+        }
+        let (ca, cb) = (bus.node_counts(a.index()), bus.node_counts(b.index()));
+        assert_eq!(ca.sent, 2000);
+        assert!((120..280).contains(&ca.lost), "{ca:?}");
+        assert!((280..440).contains(&ca.corrupted), "{ca:?}");
+        assert_eq!(damaged as u64, ca.corrupted);
+        assert_eq!(cb.delivered, ca.sent - ca.lost);
+        assert_eq!(cb.received, cb.delivered);
+        assert_eq!(ca.received, 0);
     }
 
     #[test]

@@ -569,6 +569,25 @@ pub fn decode(frame: &CanFrame) -> Result<Decoded, DecodeError> {
     }
 }
 
+/// The field of the first value a frame of identifier `id` carries (every
+/// value frame starts with one, at bit 0), or `None` for the sync and
+/// unknown identifiers.
+pub fn first_field(id: u32) -> Option<&'static Field> {
+    Some(match id {
+        id::MASTER_A | id::MASTER_B | id::MASTER_FD => &LEG,
+        id::MASTER_CMD_A | id::MASTER_CMD_B | id::MASTER_CMD_FD => &ACTUATOR_FORCE,
+        id::SLAVE_CMD_A
+        | id::SLAVE_CMD_B
+        | id::SLAVE_CMD_FD
+        | id::SLAVE_FB_A
+        | id::SLAVE_FB_B
+        | id::SLAVE_FB_FD => &JOINT,
+        id::WRENCH_A | id::WRENCH_FD => &FORCE,
+        id::WRENCH_B => &TORQUE,
+        _ => return None,
+    })
+}
+
 /// Join the two halves of a classic message (`a` is `_A`, `b` is `_B`).
 /// `None` when they do not belong together (sequence numbers differ).
 pub fn join(a: &Half, b: &Half) -> Option<Message> {

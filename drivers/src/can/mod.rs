@@ -24,7 +24,7 @@ pub mod sim_nodes;
 #[cfg(feature = "socketcan")]
 pub mod socket;
 
-pub use bus::{BusError, CanBus, Faults, Received, VirtualBus, VirtualNode};
+pub use bus::{BusError, CanBus, Faults, NodeCounts, Received, VirtualBus, VirtualNode};
 pub use devices::CanLink;
 pub use frame::{CanFrame, FrameError};
 pub use link::{LinkCounters, LinkEvent, LinkMonitor};

@@ -4,12 +4,15 @@
 //! controller sent, steps the physics, and sends the master's, the slave's and
 //! the sensor's readings as frames of the map. The controller talks to them
 //! through [`super::devices::CanLink`], exactly as it would to the real rig.
-//! A device the rig marks silent sends nothing, as an unplugged node would.
+//! A device the rig marks silent sends nothing, as an unplugged node would;
+//! [`SimCanDevices::faults`] makes the nodes misbehave in other ways (see
+//! [`crate::faults::NodeFaults`]).
 
 use super::bus::{CanBus, VirtualNode};
 use super::link::{LinkEvent, LinkMonitor};
 use super::map::{Buttons, Layout, Message, Segment, encode, segment};
 use crate::devices::{ForceTorqueSensor, MasterDevice, SlaveDevice};
+use crate::faults::{NodeFaults, PAST_LIMIT_RAD};
 use crate::sim::SimRig;
 use nalgebra::Vector6;
 
@@ -26,6 +29,10 @@ pub struct SimCanDevices {
     /// Buttons the master reports instead of the operator script's (a test
     /// hook: release the deadman, press the trigger).
     pub buttons_override: Option<crate::devices::Buttons>,
+    /// Injected misbehaviour of the nodes.
+    pub faults: NodeFaults,
+    /// The wrench a stuck sensor repeats (force, torque).
+    stuck: Option<([f64; 3], [f64; 3])>,
 }
 
 impl SimCanDevices {
@@ -46,11 +53,16 @@ impl SimCanDevices {
             seq: 0,
             encode_errors: 0,
             buttons_override: None,
+            faults: NodeFaults::default(),
+            stuck: None,
         }
     }
 
     /// Apply the controller's commands, step the physics one cycle, publish.
     pub fn step(&mut self) -> Vec<LinkEvent> {
+        if std::mem::take(&mut self.faults.panic_next_cycle) {
+            panic!("injected fault: the simulated devices' driver panicked");
+        }
         let mut events = Vec::new();
         for node in &mut self.nodes {
             let polled = self.monitor.poll(node);
@@ -109,7 +121,10 @@ impl SimCanDevices {
             && let Ok(r) = self.rig.master.read()
         {
             let ext = r.legs - self.leg_mid;
-            let b = self.buttons_override.unwrap_or(r.buttons);
+            let mut b = self.buttons_override.unwrap_or(r.buttons);
+            if self.faults.deadman_released {
+                b.deadman = false;
+            }
             let msg = Message::MasterReading {
                 legs: [ext[0], ext[1], ext[2], ext[3], ext[4], ext[5]],
                 buttons: Buttons {
@@ -124,7 +139,11 @@ impl SimCanDevices {
         if !faults.slave_silent
             && let Ok(r) = self.rig.slave.read()
         {
-            let q = r.joints;
+            let mut q = r.joints;
+            if let Some(j) = self.faults.joint_past_limit.filter(|&j| j < 6) {
+                let stop = self.rig.slave.arm.puma.limits.max[j] + PAST_LIMIT_RAD;
+                q[j] = q[j].max(stop);
+            }
             self.send(&Message::SlaveFeedback {
                 joints: [q[0], q[1], q[2], q[3], q[4], q[5]],
                 fault: false,
@@ -133,9 +152,20 @@ impl SimCanDevices {
         if !faults.sensor_silent
             && let Ok(r) = self.rig.sensor.read()
         {
+            let now = (
+                [r.force.x, r.force.y, r.force.z],
+                [r.torque.x, r.torque.y, r.torque.z],
+            );
+            let (mut force, torque) = if self.faults.sensor_stuck {
+                *self.stuck.get_or_insert(now)
+            } else {
+                self.stuck = None;
+                now
+            };
+            force[2] += self.faults.sensor_spike_n;
             self.send(&Message::Wrench {
-                force: [r.force.x, r.force.y, r.force.z],
-                torque: [r.torque.x, r.torque.y, r.torque.z],
+                force,
+                torque,
                 seq: self.seq,
                 saturated: false,
             });
@@ -258,6 +288,61 @@ mod tests {
         assert!(c.missing > 50, "{c:?}");
         let (sent, lost) = bus.counts();
         assert!(lost > 0 && lost < sent);
+    }
+
+    #[test]
+    fn node_faults_reach_the_controller_as_the_real_faults_would() {
+        let bus = VirtualBus::new(5);
+        let (mut link, mut devices) = rig_on(&bus, Layout::Fd);
+        devices.buttons_override = Some(crate::Buttons {
+            deadman: true,
+            ..Default::default()
+        });
+        cycle(&mut link, &mut devices);
+        assert!(link.master.read().unwrap().buttons.deadman);
+        let before = link.sensor.read().unwrap();
+
+        devices.faults.sensor_stuck = true;
+        devices.faults.deadman_released = true;
+        cycle(&mut link, &mut devices);
+        let stuck = link.sensor.read().unwrap();
+        for _ in 0..5 {
+            cycle(&mut link, &mut devices);
+        }
+        let later = link.sensor.read().unwrap();
+        assert_ne!(stuck.force, before.force, "the noise moves a live sensor");
+        assert_eq!(later.force, stuck.force, "a stuck sensor repeats itself");
+        assert!(later.stamp.seq > stuck.stamp.seq, "but is not silent");
+        assert!(!link.master.read().unwrap().buttons.deadman);
+
+        devices.faults = NodeFaults {
+            sensor_spike_n: 200.0,
+            joint_past_limit: Some(2),
+            ..NodeFaults::default()
+        };
+        cycle(&mut link, &mut devices);
+        let spiked = link.sensor.read().unwrap();
+        assert!(
+            (spiked.force.z - later.force.z - 200.0).abs() < 1.0,
+            "{spiked:?}"
+        );
+        let q = link.slave.read().unwrap().joints;
+        let limits = devices.rig.slave.arm.puma.limits;
+        assert!(q[2] > limits.max[2], "{q:?}");
+        assert!(limits.check(&q).is_err());
+    }
+
+    #[test]
+    fn an_injected_driver_panic_happens_once() {
+        let bus = VirtualBus::new(5);
+        let (mut link, mut devices) = rig_on(&bus, Layout::Classic);
+        devices.faults.panic_next_cycle = true;
+        let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            cycle(&mut link, &mut devices);
+        }));
+        assert!(caught.is_err());
+        assert!(!devices.faults.panic_next_cycle);
+        cycle(&mut link, &mut devices);
     }
 
     #[test]
