@@ -145,9 +145,68 @@ impl SilenceMonitor {
     }
 }
 
+/// Counts consecutive new samples of the wrist sensor that repeat the
+/// previous one exactly. A live sensor's noise (several counts of the
+/// map's quantum) makes even one exact repeat of all six axes rare; a run
+/// of them is a stuck sensor, whose sequence counter still advances.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StuckMonitor {
+    last: Option<(u64, Vector6<f64>)>,
+    /// Consecutive new samples equal to the one before.
+    pub repeats: u32,
+}
+
+/// New samples repeating the last before the sensor counts as stuck.
+pub const STUCK_REPEATS: u32 = 10;
+
+impl StuckMonitor {
+    /// Record this cycle's sample; returns the repeat count. A sample with
+    /// the last one's sequence number is silence, not a repeat.
+    pub fn observe(&mut self, reading: Option<&WrenchReading>) -> u32 {
+        let Some(r) = reading else {
+            return self.repeats;
+        };
+        let now = (r.stamp.seq, r.wrench());
+        match self.last {
+            Some((seq, _)) if seq == now.0 => {}
+            Some((_, w)) if w == now.1 => self.repeats += 1,
+            _ => self.repeats = 0,
+        }
+        self.last = Some(now);
+        self.repeats
+    }
+
+    /// Whether the sensor is stuck.
+    pub fn stuck(&self) -> bool {
+        self.repeats >= STUCK_REPEATS
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_sensor_repeating_itself_with_a_running_counter_is_stuck() {
+        let reading = |seq, f| WrenchReading {
+            stamp: Stamp {
+                seq,
+                time_s: seq as f64 * 1e-3,
+            },
+            force: Vector3::new(f, 0.0, 0.0),
+            torque: Vector3::zeros(),
+        };
+        let mut m = StuckMonitor::default();
+        assert_eq!(m.observe(Some(&reading(1, 0.5))), 0);
+        // Silence (same sequence number) is not a repeat.
+        assert_eq!(m.observe(Some(&reading(1, 0.5))), 0);
+        for k in 2..(2 + STUCK_REPEATS as u64) {
+            m.observe(Some(&reading(k, 0.5)));
+        }
+        assert!(m.stuck());
+        assert_eq!(m.observe(Some(&reading(99, 0.6))), 0);
+        assert!(!m.stuck());
+    }
 
     #[test]
     fn silence_is_counted_from_repeats_and_errors() {

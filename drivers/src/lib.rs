@@ -11,5 +11,5 @@ pub mod sim;
 
 pub use devices::{
     Buttons, DeviceError, DeviceKind, ForceTorqueSensor, MasterDevice, MasterReading,
-    SilenceMonitor, SlaveDevice, SlaveFeedback, Stamp, WrenchReading,
+    SilenceMonitor, SlaveDevice, SlaveFeedback, Stamp, StuckMonitor, WrenchReading,
 };

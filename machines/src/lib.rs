@@ -3,7 +3,9 @@
 //! binary runs.
 
 pub mod calibrate;
+pub mod faults;
 pub mod rig;
+pub mod soak;
 pub mod teleop;
 pub mod tracker;
 pub mod view;

@@ -40,6 +40,41 @@ enum Command {
     Track(machines::tracker::TrackArgs),
     /// Calibrate the cameras with the slave arm (simulated or from recordings).
     Calibrate(machines::calibrate::CalibrateArgs),
+    /// Soak the whole simulated rig: hours of simulated time, checking that no
+    /// frame or event is lost, memory stays bounded and every trace replays.
+    Soak(SoakArgs),
+}
+
+#[derive(clap::Args)]
+struct SoakArgs {
+    /// Simulated hours (1 h = 3.6 million teleop cycles).
+    #[arg(long, default_value_t = 1.0)]
+    hours: f64,
+    /// The cameras' frame rate (Hz): rendering is the soak's cost.
+    #[arg(long, default_value_t = 5.0)]
+    camera_hz: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+fn run_soak(a: &SoakArgs) -> Result<(), String> {
+    let soak = machines::soak::Soak {
+        seconds: a.hours * 3600.0,
+        seed: a.seed,
+        camera_hz: a.camera_hz,
+        ..machines::soak::Soak::default()
+    };
+    let mut printed = f64::NEG_INFINITY;
+    let report = machines::soak::run(&soak, |t| {
+        if t - printed >= 10.0 {
+            printed = t;
+            eprint!("\r  soak {t:7.0} / {:.0} s", soak.seconds);
+            let _ = std::io::stderr().flush();
+        }
+    })?;
+    eprintln!();
+    print!("{}", machines::soak::text(&report));
+    Ok(())
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -88,6 +123,16 @@ struct RunArgs {
     /// Take the backend (simulated rig or SocketCAN), rate, limits and duration from this rig.toml.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Inject a fault into the simulated rig's drivers or cameras
+    /// (repeatable): KIND[:ARG...][@START][+DURATION], e.g.
+    /// `can-loss:0.2@1.5s`, `silent:slave:5@2s`, `sensor-spike:200@2s+10ms`.
+    /// Kinds: can-loss:RATE, can-corrupt:length|values:RATE,
+    /// silent:master|slave|sensor:N (cycles), sensor-stuck, sensor-spike:NEWTONS,
+    /// joint-limit:J (1-6), deadman-release, camera-drop:CAM:RATE,
+    /// camera-black:CAM (1-3), peg-planted:MM, driver-panic, mailbox-flood:N.
+    /// The summary then prints the fault table.
+    #[arg(long = "fault", value_name = "SPEC", value_parser = fault_spec)]
+    faults: Vec<machines::faults::FaultSpec>,
     /// `sim` (virtual clock, deterministic, as fast as it computes)
     /// or `threads` (one thread per process on the wall clock; SCHED_FIFO and
     /// mlockall when permitted).
@@ -101,6 +146,18 @@ fn seconds(text: &str) -> Result<f64, String> {
     machines::rig::config::check_seconds(s)
 }
 
+/// A `--fault` flag.
+fn fault_spec(text: &str) -> Result<machines::faults::FaultSpec, String> {
+    machines::faults::spec::parse(text).map_err(|e| e.to_string())
+}
+
+/// The faults of the command line and of rig.toml's `[faults]` table.
+fn fault_plan(args: &RunArgs, file: Option<&RigFile>) -> machines::faults::FaultPlan {
+    let mut specs = file.map(|f| f.faults.clone()).unwrap_or_default();
+    specs.extend(args.faults.iter().copied());
+    machines::faults::FaultPlan::new(specs, 1e-3)
+}
+
 /// The teleop controller alone: the tapping scenario, or what `file` says.
 fn run_teleop_only(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
     let scenario = scenario::Scenario {
@@ -111,6 +168,7 @@ fn run_teleop_only(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> 
             LayoutArg::Fd => Layout::Fd,
         },
         executor: args.executor,
+        injections: fault_plan(args, file.as_ref()).injections(),
         ..scenario::Scenario::default()
     };
     let total = file
@@ -169,6 +227,7 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
         rig.executor = f.executor;
         rig.limit_s = f.task_limit_s;
     }
+    rig.faults = fault_plan(args, file.as_ref());
     eprintln!(
         "rig: the whole simulated rig (teleop, tracker and view supervisors; \
          the model operator inserts the peg; seed {}, CAN {:?}, executor {})",
@@ -235,6 +294,12 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
         "{}",
         workcell::summary::text(&figures, &outcome.state_changes)
     );
+    if !rig.faults.is_empty() {
+        print!(
+            "{}",
+            machines::faults::table::summary(&rig.faults, &outcome)
+        );
+    }
     workcell::report::write(&outcome, &figures, &args.report)?;
     println!("report written to {}", args.report.display());
     if let Some(web) = web {
@@ -281,6 +346,7 @@ fn main() -> ExitCode {
         Some(Command::Calibrate(a)) => machines::calibrate::run(a).map(|s| {
             println!("{}", serde_json::to_string_pretty(&s).unwrap_or_default());
         }),
+        Some(Command::Soak(a)) => run_soak(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

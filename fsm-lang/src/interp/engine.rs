@@ -106,6 +106,14 @@ impl<'m> Interpreter<'m> {
         }
     }
 
+    /// Change what the simulated actions do from the next dispatch on (a
+    /// replay of a recorded trace gives each dispatch its own behaviour).
+    pub fn set_behaviour(&mut self, behaviour: &Behaviour) {
+        let fresh = Interpreter::new(self.machine, behaviour.clone());
+        self.raises = fresh.raises;
+        self.nexts = fresh.nexts;
+    }
+
     /// The active leaf (before [`start`](Self::start): the initial leaf).
     pub fn active_leaf(&self) -> StateId {
         self.leaf

@@ -97,6 +97,8 @@ pub struct RigFile {
     /// One interface (every frame) or two (master side, slave side).
     pub interfaces: Vec<String>,
     pub safety: SafetyLimits,
+    /// Faults injected into the simulated rig (`[faults] inject = [...]`).
+    pub faults: Vec<crate::faults::FaultSpec>,
 }
 
 impl Default for RigFile {
@@ -114,6 +116,7 @@ impl Default for RigFile {
             layout: s.layout,
             interfaces: vec!["can0".to_string()],
             safety: s.safety,
+            faults: Vec::new(),
         }
     }
 }
@@ -164,6 +167,13 @@ struct RawFile {
     seed: Option<u64>,
     can: Option<RawCan>,
     safety: Option<RawSafety>,
+    faults: Option<RawFaults>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFaults {
+    inject: Option<Vec<Spanned<String>>>,
 }
 
 #[derive(Deserialize)]
@@ -368,6 +378,14 @@ pub fn parse(text: &str, path: &Path) -> Result<RigFile, Box<ConfigError>> {
             file.safety.max_reflected_torque_nm = *v.get_ref();
         }
     }
+    for v in raw.faults.and_then(|f| f.inject).unwrap_or_default() {
+        let parsed = crate::faults::spec::parse(v.get_ref());
+        if let Ok(spec) = &parsed {
+            file.faults.push(*spec);
+        }
+        let message = parsed.err().map(|e| e.to_string()).unwrap_or_default();
+        check(message.is_empty(), v.span(), "faults.inject", message);
+    }
     // A real bus has a bandwidth: the map's frames must fit in one cycle.
     if file.backend == Backend::Socketcan {
         let fastest = fastest_rate(file.layout, file.interfaces.len());
@@ -479,6 +497,8 @@ impl RigFile {
             cycle_hz: self.cycle_hz,
             safety: self.safety,
             executor: self.executor,
+            injections: crate::faults::FaultPlan::new(self.faults.clone(), 1.0 / self.cycle_hz)
+                .injections(),
             ..Scenario::default()
         }
     }

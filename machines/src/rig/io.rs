@@ -41,6 +41,8 @@ pub enum Injection {
     Bus(Faults),
     /// The master reports these buttons instead of the operator's (`None`: the operator's again).
     Buttons(Option<drivers::Buttons>),
+    /// The devices' nodes misbehave (see [`drivers::faults::NodeFaults`]).
+    Node(drivers::faults::NodeFaults),
 }
 
 /// The simulated rig's devices called directly, no bus in between: the
@@ -223,6 +225,7 @@ impl SimCanRig {
                 Injection::Devices(f) => self.set_device_faults(f),
                 Injection::Bus(f) => self.set_bus_faults(f),
                 Injection::Buttons(b) => self.devices.buttons_override = b,
+                Injection::Node(f) => self.devices.faults = f,
             }
         }
     }

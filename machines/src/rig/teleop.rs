@@ -8,7 +8,7 @@
 
 use super::io::RigIo;
 use drivers::can::LinkEvent;
-use drivers::{Buttons, SilenceMonitor};
+use drivers::{Buttons, SilenceMonitor, StuckMonitor};
 use force_reflection::{
     ApproachBrake, BackwardConfig, CycleInput, ForwardConfig, RateMode, TeleopCycle,
 };
@@ -120,6 +120,8 @@ pub struct TeleopActions<IO: RigIo> {
     hold: Option<Joints>,
     buttons: Buttons,
     silence: [SilenceMonitor; 3],
+    /// The wrist sensor repeating itself (stuck, its counter still running).
+    stuck: StuckMonitor,
     link_silent: bool,
     rate_origin: Option<Isometry3<f64>>,
     rate_pose: Option<Isometry3<f64>>,
@@ -145,6 +147,7 @@ impl<IO: RigIo> TeleopActions<IO> {
             hold: None,
             buttons: Buttons::default(),
             silence: [SilenceMonitor::default(); 3],
+            stuck: StuckMonitor::default(),
             link_silent: false,
             rate_origin: None,
             rate_pose: None,
@@ -281,6 +284,8 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
         for (m, s) in self.silence.iter_mut().zip(seqs) {
             m.observe(s);
         }
+        let wrench = self.io.sensor().read().ok();
+        self.stuck.observe(wrench.as_ref());
         Ok(())
     }
 
@@ -314,6 +319,10 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
         let limit = self.config.silence_cycles;
         if self.link_silent || self.silence.iter().any(|m| m.silent_cycles >= limit) {
             ctx.raise(Event::DeviceSilent);
+            return Ok(());
+        }
+        if self.stuck.stuck() {
+            ctx.raise(Event::DeviceFault);
             return Ok(());
         }
         if let Ok(w) = self.io.sensor().read() {
@@ -473,6 +482,7 @@ impl<IO: RigIo> teleop::Actions for TeleopActions<IO> {
 
     fn clear_faults(&mut self, _ctx: &mut C<'_>) -> ActionResult {
         self.silence = [SilenceMonitor::default(); 3];
+        self.stuck = StuckMonitor::default();
         self.link_silent = false;
         self.cycle = None;
         Ok(())

@@ -74,6 +74,8 @@ pub struct Wired {
     pub peg_index: usize,
     /// On `Threads`: what real-time scheduling the teleop thread gets here.
     pub realtime: Option<String>,
+    /// The links' counters, for the run's accounting.
+    pub probes: crate::faults::Probes,
 }
 
 /// Each supervisor's state, as it runs.
@@ -120,7 +122,7 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     let camera_period = Duration::from_secs_f64(1.0 / rig.camera_hz);
     let threads = kind == ExecutorKind::Threads;
 
-    let tracer = Tracer::ring(1 << 20);
+    let tracer = Tracer::ring(rig.trace_capacity);
     let mut ex = Executor::new(kind);
     let notices = ex.notices();
     let times = SharedTimes::default();
@@ -146,13 +148,11 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
 
     // teleop: the controller on the devices (the simulated rig behind its
     // virtual CAN bus), the hand on the master, the tracker's contact.
-    let io = WorkcellIo::new(
-        SimCanRig::new(rig_config.clone(), rig.layout),
-        hand_in,
-        truth_out,
-        cell.tool_to_peg(),
-    )
-    .with_contact(contact_in);
+    let mut can = SimCanRig::new(rig_config.clone(), rig.layout);
+    can.schedule(rig.faults.injections());
+    let flooded = Default::default();
+    let mut probes = crate::faults::Probes::of(&mut can, &flooded);
+    let io = WorkcellIo::new(can, hand_in, truth_out, cell.tool_to_peg()).with_contact(contact_in);
     let sample_every = (1.0 / (VIEW_SAMPLE_HZ * teleop_config.period_s)).round() as u64;
     let handback = Arc::new(Mutex::new(None::<TeleopHandback>));
     let actions = TeleopActions::new(io, teleop_config)
@@ -269,8 +269,9 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
 
     // grabber: the cameras on their own grid, the first frame now.
     let cameras = Rendered::new(&cell, rig.seed, truth_in.clone());
-    let grabber_actions =
-        GrabberActions::new(Box::new(cameras), to_tracker, camera_period, times.clone());
+    let cameras = crate::faults::cameras(cameras, &rig.faults, &to_tracker, &flooded);
+    probes.mail_links(&to_tracker, &to_view, &to_teleop);
+    let grabber_actions = GrabberActions::new(cameras, to_tracker, camera_period, times.clone());
     let grabber = ex
         .add(
             Process::new(GRABBER, grabber::Machine::new(grabber_actions), ())
@@ -330,6 +331,7 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
         hole_index,
         peg_index,
         realtime,
+        probes,
     })
 }
 

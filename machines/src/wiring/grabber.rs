@@ -38,6 +38,9 @@ pub struct Rendered {
     block: (Mesh, Isometry3<f64>),
     peg: Mesh,
     truth: BoardReader<Truth>,
+    /// A planted pose (a fault, [`crate::faults`]): from, until (s), the
+    /// peg drawn this far off its true place (m, world axes).
+    planted: Option<(f64, f64, nalgebra::Vector3<f64>)>,
 }
 
 impl Rendered {
@@ -51,13 +54,25 @@ impl Rendered {
             block: (cell.block_mesh(), cell.hole),
             peg: cell.peg_mesh(),
             truth,
+            planted: None,
         }
+    }
+
+    /// Draw the peg `offset` off its true place from `from_s` until `until_s`.
+    pub fn plant(mut self, from_s: f64, until_s: f64, offset: nalgebra::Vector3<f64>) -> Self {
+        self.planted = Some((from_s, until_s, offset));
+        self
     }
 }
 
 impl Cameras for Rendered {
     fn grab(&mut self, seq: u64, timestamp: f64) -> FrameSet {
-        let peg = self.truth.get().peg;
+        let mut peg = self.truth.get().peg;
+        if let Some((from, until, offset)) = self.planted
+            && (from..until).contains(&timestamp)
+        {
+            peg.translation.vector += offset;
+        }
         let scene = [
             SceneObject::new(self.block.0.clone(), self.block.1),
             SceneObject::new(self.peg.clone(), peg),

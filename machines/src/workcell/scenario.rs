@@ -53,6 +53,10 @@ pub struct WholeRig {
     pub tracker_sigma: f64,
     /// Which executor runs the processes.
     pub executor: ExecutorKind,
+    /// Faults injected into the drivers and the camera source.
+    pub faults: crate::faults::FaultPlan,
+    /// Records the trace ring keeps (a soak streams it out as it runs).
+    pub trace_capacity: usize,
 }
 
 impl Default for WholeRig {
@@ -73,6 +77,8 @@ impl Default for WholeRig {
             glance: Glance::default(),
             tracker_sigma: 0.001,
             executor: ExecutorKind::Sim,
+            faults: crate::faults::FaultPlan::default(),
+            trace_capacity: 1 << 20,
         }
     }
 }
@@ -194,6 +200,8 @@ pub struct Outcome {
     pub executor: &'static str,
     /// On `Threads`: what real-time scheduling the teleop thread got.
     pub realtime: Option<String>,
+    /// What each link carried and what the faults dropped.
+    pub accounting: crate::faults::Accounting,
     /// Each process's runtime metrics (wall clock on `Threads`, virtual on `Sim`).
     #[serde(skip)]
     pub metrics: Vec<(String, ProcessMetrics)>,
@@ -398,6 +406,7 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
         view_messages,
         executor,
         realtime: w.realtime.clone(),
+        accounting: crate::faults::account::of(&w.probes, &trace, &handback.link),
         metrics,
         trace,
     })

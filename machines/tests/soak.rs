@@ -1,0 +1,44 @@
+//! The soak's short form: a few simulated minutes of the whole rig (cameras
+//! at 5 Hz: the rendering is the cost) lose no CAN frame, event or frame
+//! set, keep memory bounded after the warm-up, and every supervisor's trace
+//! replays to the same states through fsm-lang's interpreter. `rig soak
+//! --hours 1` runs the hour.
+
+use machines::soak::{self, Soak};
+
+#[test]
+fn a_few_simulated_minutes_lose_nothing_and_replay_to_the_same_states() {
+    let s = Soak {
+        seconds: 120.0,
+        warmup_s: 30.0,
+        ..Soak::default()
+    };
+    let r = soak::run(&s, |_| {}).expect("the soak runs");
+    eprintln!("{}", soak::text(&r));
+    assert_eq!(r.teleop_cycles, 120_000);
+    assert_eq!(r.accounting.unexplained(), 0, "{:#?}", r.accounting);
+    assert_eq!(r.accounting.lost_by_faults(), "none");
+    for c in &r.accounting.can {
+        assert!(
+            c.sent > 100_000 && c.received + c.in_flight == c.sent,
+            "{c:?}"
+        );
+    }
+    assert!(r.accounting.frames.grabbed >= 600);
+    assert_eq!(r.accounting.frames.tracked, r.accounting.frames.grabbed);
+    for p in &r.replays {
+        assert!(p.records > 0, "{}", p.process);
+        assert_eq!(p.divergence, None, "{}", p.process);
+    }
+    assert!(
+        r.operator_done_s.is_some(),
+        "the operator finished the task"
+    );
+    assert!(
+        r.rss_growth_kb < r.rss_bound_kb,
+        "grew {} kB, bound {} kB",
+        r.rss_growth_kb,
+        r.rss_bound_kb
+    );
+    assert!(!r.rss_kb.is_empty(), "/proc/self/statm was read");
+}
