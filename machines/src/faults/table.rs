@@ -46,9 +46,10 @@ pub fn expected(spec: &FaultSpec) -> Expected {
         FaultKind::JointLimit { .. } | FaultKind::DriverPanic => teleop(HOLD),
         // Leaving Teleoperating holds the slave (teleop.fsm's $exit).
         FaultKind::DeadmanRelease => teleop(&["Idle"]),
-        FaultKind::CameraDrop { .. } | FaultKind::CameraBlack { .. } => {
-            tracker(&["Degraded", "Lost"])
-        }
+        // A camera repeating half its frames is outvoted by the other two
+        // (robust pose); one gone black leaves the evidence marginal.
+        FaultKind::CameraDrop { .. } => tracker(NONE),
+        FaultKind::CameraBlack { .. } => tracker(&["Degraded", "Lost"]),
         FaultKind::PegPlanted { .. } => tracker(&["Lost"]),
         FaultKind::MailboxFlood { .. } => tracker(NONE),
     }

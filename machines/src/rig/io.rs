@@ -219,7 +219,12 @@ impl SimCanRig {
 
     fn apply_due(&mut self) {
         let t = self.time();
-        let due = self.pending.iter().take_while(|(at, _)| *at <= t).count();
+        // The rig's clock sums its periods: allow for the rounding.
+        let due = self
+            .pending
+            .iter()
+            .take_while(|(at, _)| *at <= t + 1e-9)
+            .count();
         for (_, inj) in self.pending.drain(..due).collect::<Vec<_>>() {
             match inj {
                 Injection::Devices(f) => self.set_device_faults(f),
