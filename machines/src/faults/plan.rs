@@ -196,7 +196,7 @@ mod tests {
                     Injection::Node(n) => Some(n),
                     _ => None,
                 })
-                .last()
+                .next_back()
                 .unwrap_or_default()
         };
         assert!(node_at(2.55).sensor_stuck && node_at(2.55).deadman_released);
@@ -209,7 +209,7 @@ mod tests {
                 Injection::Bus(b) => Some(b),
                 _ => None,
             })
-            .last()
+            .next_back()
             .unwrap();
         assert_eq!(bus_at_end.loss, 0.2);
     }

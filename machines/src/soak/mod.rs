@@ -9,8 +9,9 @@
 //!   chunk, so the whole trace is checked without being kept.
 //!
 //! The cameras render at a lower rate than the task's 25 Hz (the rendering
-//! is the run's cost); the model operator inserts the peg, then holds it in
-//! the hole with the deadman pressed while the supervisors keep running.
+//! is the run's cost); the model operator inserts the peg, lets go of the
+//! deadman and watches while the supervisors keep running (it does the task
+//! once: a repeating task is not built yet).
 
 pub mod replay;
 
@@ -67,16 +68,18 @@ pub struct SoakReport {
     pub rss_kb: Vec<(f64, u64)>,
     /// Resident memory growth from the warm-up's end to the end (kB).
     pub rss_growth_kb: i64,
-    /// The growth the run's own logs account for (kB): the teleop log keeps
-    /// one sample every ten cycles for the report, by design.
+    /// The growth the run's own logs account for (kB), plus
+    /// [`RSS_SLACK_KB`]: the rig keeps, for its report, each teleop cycle's
+    /// wall-clock time and one sample every ten cycles ([`LOG_BYTES_PER_CYCLE`]).
     pub rss_bound_kb: i64,
     pub replays: Vec<Replayed>,
     pub final_states: Vec<(String, String)>,
     pub operator_done_s: Option<f64>,
 }
 
-/// Bytes the teleop log keeps per ten cycles (one `Sample`, five f64).
-const SAMPLE_BYTES_PER_10_CYCLES: i64 = 5 * 8;
+/// Bytes the rig's logs keep per teleop cycle: a cycle time (one f64) and a
+/// tenth of a five-f64 sample, doubled for the vectors' growth by doubling.
+pub const LOG_BYTES_PER_CYCLE: f64 = 2.0 * (8.0 + 5.0 * 8.0 / 10.0);
 
 /// Slack on the memory bound for the allocator's own growth (kB).
 pub const RSS_SLACK_KB: i64 = 16 * 1024;
@@ -100,8 +103,9 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
         seed: soak.seed,
         limit_s: soak.seconds,
         camera_hz: soak.camera_hz,
-        // A chunk's records and then some: the replay reads them every chunk.
-        trace_capacity: 1 << 16,
+        // A chunk's records and then some (about 1100 a simulated second):
+        // the replay reads them every chunk.
+        trace_capacity: 1 << 13,
         ..WholeRig::default()
     };
     let processes = [TELEOP, TRACKER, VIEW, GRABBER, OPERATOR];
@@ -187,8 +191,7 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
         _ => 0,
     };
     let measured_cycles = (soak.seconds - soak.warmup_s).max(0.0) * 1000.0;
-    let rss_bound_kb =
-        (measured_cycles / 10.0 * SAMPLE_BYTES_PER_10_CYCLES as f64 / 1024.0) as i64 + RSS_SLACK_KB;
+    let rss_bound_kb = (measured_cycles * LOG_BYTES_PER_CYCLE / 1024.0) as i64 + RSS_SLACK_KB;
     Ok(SoakReport {
         seconds: soak.seconds,
         wall_s: started.elapsed().as_secs_f64(),
