@@ -6,12 +6,16 @@
 //! - [`wiring`]: the rig's processes and links;
 //! - [`world`]: the simulated side (workcell layout, operator, devices, truth);
 //! - [`run`]: the one runner, its outcome, summary, report and `rig.toml`;
+//! - [`faults`]: faults injected into the simulated drivers and cameras, and
+//!   the table of the supervisors' reactions; [`soak`]: hours of the whole rig;
 //! - [`experiments`]: the thesis's teleoperation experiments (tapping, MEC,
 //!   impact, Bode) as pure functions and their plots.
 
 pub mod calibrate;
 pub mod experiments;
+pub mod faults;
 pub mod run;
+pub mod soak;
 pub mod teleop;
 pub mod tracker;
 pub mod view;

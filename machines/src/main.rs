@@ -51,6 +51,37 @@ enum Command {
     Track(machines::tracker::TrackArgs),
     /// Calibrate the cameras with the slave arm (simulated or from recordings).
     Calibrate(machines::calibrate::CalibrateArgs),
+    /// Soak the whole simulated rig: hours of simulated time, checking that no
+    /// frame or event is lost, memory stays bounded and every trace replays.
+    Soak(SoakArgs),
+}
+
+#[derive(clap::Args)]
+struct SoakArgs {
+    /// Simulated hours (1 h = 3.6 million teleop cycles).
+    #[arg(long, default_value_t = 1.0)]
+    hours: f64,
+    /// The cameras' frame rate (Hz): rendering is the soak's cost.
+    #[arg(long, default_value_t = 5.0)]
+    camera_hz: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+fn run_soak(a: &SoakArgs) -> Result<(), String> {
+    let soak = machines::soak::Soak {
+        seconds: a.hours * 3600.0,
+        seed: a.seed,
+        camera_hz: a.camera_hz,
+        ..machines::soak::Soak::default()
+    };
+    let mut progress = RunProgress::new(soak.seconds.round() as u64, "s simulated");
+    let report = machines::soak::run(&soak, |t| {
+        progress.set(t.round() as u64, String::new);
+    });
+    progress.finish();
+    print!("{}", machines::soak::text(&report?));
+    Ok(())
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -122,6 +153,16 @@ struct RunArgs {
     /// rig or SocketCAN), the executor, rate, limits, duration and seed.
     #[arg(long, conflicts_with = "teleop_only")]
     config: Option<PathBuf>,
+    /// Inject a fault into the simulated rig's drivers or cameras
+    /// (repeatable): KIND[:ARG...][@START][+DURATION], e.g.
+    /// `can-loss:0.2@1.5s`, `silent:slave:5@2s`, `sensor-spike:200@2s+10ms`.
+    /// Kinds: can-loss:RATE, can-corrupt:length|values:RATE,
+    /// silent:master|slave|sensor:N (cycles), sensor-stuck, sensor-spike:NEWTONS,
+    /// joint-limit:J (1-6), deadman-release, camera-drop:CAM:RATE,
+    /// camera-black:CAM (1-3), peg-planted:MM, driver-panic, mailbox-flood:N.
+    /// The whole rig's summary then prints the fault table.
+    #[arg(long = "fault", value_name = "SPEC", value_parser = fault_spec)]
+    faults: Vec<machines::faults::FaultSpec>,
     /// `sim` (virtual clock, deterministic, as fast as it computes)
     /// or `threads` (one thread per process on the wall clock; SCHED_FIFO and
     /// mlockall when permitted) [default: sim].
@@ -133,6 +174,22 @@ struct RunArgs {
 fn seconds(text: &str) -> Result<f64, String> {
     let s: f64 = text.parse().map_err(|e| format!("`{text}`: {e}"))?;
     machines::run::config::check_seconds(s)
+}
+
+/// A `--fault` flag.
+fn fault_spec(text: &str) -> Result<machines::faults::FaultSpec, String> {
+    machines::faults::spec::parse(text).map_err(|e| e.to_string())
+}
+
+/// The faults of rig.toml's `[faults]` table and of the command line.
+fn fault_plan(
+    args: &RunArgs,
+    file: Option<&RigFile>,
+    period_s: f64,
+) -> machines::faults::FaultPlan {
+    let mut specs = file.map(|f| f.faults.clone()).unwrap_or_default();
+    specs.extend(args.faults.iter().copied());
+    machines::faults::FaultPlan::new(specs, period_s)
 }
 
 /// What the command line (and rig.toml) asks to run.
@@ -172,10 +229,12 @@ fn job(args: &RunArgs) -> Result<Job, String> {
                 ..teleop_only::Scenario::default()
             },
         };
+        let injections = fault_plan(args, file.as_ref(), 1.0 / scenario.cycle_hz).injections();
         return Ok(Job::TeleopOnly(
             file,
             teleop_only::Scenario {
                 record_can,
+                injections,
                 ..scenario
             },
         ));
@@ -198,6 +257,7 @@ fn job(args: &RunArgs) -> Result<Job, String> {
             rig.limit_s = args.task_limit.unwrap_or(rig.limit_s);
         }
     }
+    rig.faults = fault_plan(args, file.as_ref(), 1e-3);
     Ok(Job::WholeRig(rig))
 }
 
@@ -310,7 +370,7 @@ fn run_whole_rig(args: &RunArgs, rig: whole_rig::WholeRig) -> Result<Outcome, St
     });
     progress.finish();
     let outcome = outcome?;
-    finish(args, &outcome)?;
+    finish(args, &outcome, Some(&rig.faults))?;
     if let Some(web) = web {
         if interactive {
             // The recorded run stays up with a time slider; Ctrl-C ends the
@@ -328,9 +388,17 @@ fn run_whole_rig(args: &RunArgs, rig: whole_rig::WholeRig) -> Result<Outcome, St
 }
 
 /// Whatever ran: the summary, the report, the CAN log and the experiments.
-fn finish(args: &RunArgs, outcome: &Outcome) -> Result<(), String> {
+/// `faults`: the whole rig's, whose table follows the summary.
+fn finish(
+    args: &RunArgs,
+    outcome: &Outcome,
+    faults: Option<&machines::faults::FaultPlan>,
+) -> Result<(), String> {
     let figures = summary::Figures::of(outcome);
     print!("{}", summary::text(&figures, &outcome.state_changes));
+    if let Some(plan) = faults.filter(|p| !p.is_empty()) {
+        print!("{}", machines::faults::table::summary(plan, outcome));
+    }
     report::write(outcome, &figures, &args.report)?;
     if let Some(path) = &args.can_log {
         let text = drivers::can::candump::format_log(&outcome.can_log);
@@ -360,7 +428,7 @@ fn run(args: &RunArgs) -> Result<(), String> {
         Job::WholeRig(rig) => run_whole_rig(args, rig).map(|_| ()),
         Job::TeleopOnly(file, scenario) => {
             let outcome = run_teleop_only(file, scenario)?;
-            finish(args, &outcome)
+            finish(args, &outcome, None)
         }
     }
 }
@@ -387,6 +455,7 @@ fn main() -> ExitCode {
         Some(Command::Calibrate(a)) => machines::calibrate::run(a).map(|s| {
             println!("{}", serde_json::to_string_pretty(&s).unwrap_or_default());
         }),
+        Some(Command::Soak(a)) => run_soak(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -116,6 +116,9 @@ pub struct Outcome {
     pub faults: Vec<String>,
     /// The whole rig's task (none for the teleop controller alone).
     pub task: Option<Task>,
+    /// What each link of the whole rig carried and what the faults dropped
+    /// (empty for the teleop controller alone).
+    pub accounting: crate::faults::Accounting,
     /// Each process's runtime metrics (wall clock on `Threads`, virtual on `Sim`).
     #[serde(skip)]
     pub metrics: Vec<(String, ProcessMetrics)>,

@@ -301,6 +301,7 @@ fn drive<IO: RigIo + 'static>(
         final_states: outcome::final_states(&trace),
         faults,
         task: None,
+        accounting: crate::faults::Accounting::default(),
         metrics: vec![(TELEOP.to_string(), metrics)],
         trace,
         can_log: Vec::new(),

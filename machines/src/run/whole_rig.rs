@@ -56,6 +56,10 @@ pub struct WholeRig {
     pub executor: ExecutorKind,
     /// Log every CAN frame (candump format) into the outcome.
     pub record_can: bool,
+    /// Faults injected into the drivers and the camera source.
+    pub faults: crate::faults::FaultPlan,
+    /// Records the trace ring keeps (a soak streams it out as it runs).
+    pub trace_capacity: usize,
 }
 
 impl Default for WholeRig {
@@ -77,6 +81,8 @@ impl Default for WholeRig {
             tracker_sigma: 0.001,
             executor: ExecutorKind::Sim,
             record_can: false,
+            faults: crate::faults::FaultPlan::default(),
+            trace_capacity: 1 << 20,
         }
     }
 }
@@ -249,6 +255,7 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
         wall_s,
         executor,
         realtime: w.realtime.clone(),
+        accounting: crate::faults::account::of(&w.probes, &trace, &handback.link),
         teleop: handback.log,
         teleop_cycle_us: times.teleop_us,
         link: handback.link,

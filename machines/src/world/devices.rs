@@ -49,6 +49,8 @@ pub enum Injection {
     Bus(Faults),
     /// The master reports these buttons instead of the operator's (`None`: the operator's again).
     Buttons(Option<drivers::Buttons>),
+    /// The devices' nodes misbehave (see [`drivers::faults::NodeFaults`]).
+    Node(drivers::faults::NodeFaults),
 }
 
 /// The simulated rig's devices called directly, no bus in between: the
@@ -238,12 +240,18 @@ impl SimCanRig {
 
     fn apply_due(&mut self) {
         let t = self.time();
-        let due = self.pending.iter().take_while(|(at, _)| *at <= t).count();
+        // The rig's clock sums its periods: allow for the rounding.
+        let due = self
+            .pending
+            .iter()
+            .take_while(|(at, _)| *at <= t + 1e-9)
+            .count();
         for (_, inj) in self.pending.drain(..due).collect::<Vec<_>>() {
             match inj {
                 Injection::Devices(f) => self.set_device_faults(f),
                 Injection::Bus(f) => self.set_bus_faults(f),
                 Injection::Buttons(b) => self.devices.buttons_override = b,
+                Injection::Node(f) => self.devices.faults = f,
             }
         }
     }
