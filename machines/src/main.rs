@@ -201,12 +201,13 @@ fn run_whole_rig(args: &RunArgs, file: Option<RigFile>) -> Result<(), String> {
     let pace = args.realtime || (web.is_some() && interactive);
     let started = std::time::Instant::now();
     let (mut shown, mut printed) = (0, f64::NEG_INFINITY);
+    let mut feed = workcell::display::Feed::new(&cell);
     let outcome = workcell::scenario::run(&rig, |p| {
         if let Some(web) = &web
             && p.view_version != shown
         {
             shown = p.view_version;
-            web.publish(&workcell::display::update(p, &cell));
+            web.publish(&feed.update(p));
         }
         if pace && rig.executor == runtime::ExecutorKind::Sim {
             let ahead = p.t - started.elapsed().as_secs_f64();

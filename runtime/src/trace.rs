@@ -185,6 +185,17 @@ impl Tracer {
             .collect()
     }
 
+    /// The records after the first `seen` ever recorded that the ring still
+    /// holds, oldest first, and the total so far: pass that total back next
+    /// time to read only what is new (a live display polling the trace).
+    pub fn records_after(&self, seen: u64) -> (Vec<TraceRecord>, u64) {
+        let inner = self.lock();
+        let first = inner.total - inner.ring.len() as u64;
+        let skip = usize::try_from(seen.saturating_sub(first)).unwrap_or(usize::MAX);
+        let skip = skip.min(inner.ring.len());
+        (inner.ring.range(skip..).cloned().collect(), inner.total)
+    }
+
     /// Records seen in total (the ring keeps the latest `capacity`).
     pub fn total(&self) -> u64 {
         self.lock().total
@@ -331,4 +342,44 @@ pub(crate) fn to_records(
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(seq: u64) -> TraceRecord {
+        TraceRecord {
+            t: seq,
+            process: Arc::from("p"),
+            seq,
+            chain: 0,
+            source: Source::Post,
+            event: Some(Cow::Borrowed("E")),
+            from: Some(Cow::Borrowed("A")),
+            to: Cow::Borrowed("B"),
+            actions: Vec::new(),
+            outcome: Cow::Borrowed("transition"),
+            raised: None,
+            message: None,
+            reply: None,
+            latency: 0,
+        }
+    }
+
+    #[test]
+    fn records_after_reads_only_what_is_new_and_what_the_ring_kept() {
+        let tracer = Tracer::ring(4);
+        tracer.push_all((0..3).map(record));
+        let (first, seen) = tracer.records_after(0);
+        assert_eq!((first.len(), seen), (3, 3));
+        tracer.push_all((3..5).map(record));
+        let (next, seen) = tracer.records_after(seen);
+        assert_eq!(next.iter().map(|r| r.seq).collect::<Vec<_>>(), [3, 4]);
+        assert_eq!(seen, 5);
+        assert!(tracer.records_after(seen).0.is_empty());
+        // Fallen out of the ring: only what it still holds (1..5).
+        let (all, _) = tracer.records_after(0);
+        assert_eq!(all.first().map(|r| r.seq), Some(1));
+    }
 }

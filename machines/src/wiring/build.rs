@@ -25,6 +25,7 @@ use crate::view::{
     Event as ViewEvent, Machine as ViewMachine, State as ViewState, ViewActions, ViewConfig,
     ViewFrame, ViewInput,
 };
+use crate::workcell::display::{self, Taps};
 use crate::workcell::io::{ContactEstimate, HandInput, Truth, WorkcellIo};
 use crate::workcell::layout::Workcell;
 use crate::workcell::operator::{HandMapping, operator_config};
@@ -74,6 +75,8 @@ pub struct Wired {
     pub peg_index: usize,
     /// On `Threads`: what real-time scheduling the teleop thread gets here.
     pub realtime: Option<String>,
+    /// What the web viewer reads from the running rig.
+    pub taps: Taps,
 }
 
 /// Each supervisor's state, as it runs.
@@ -140,6 +143,7 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     let (poses_out, poses_in) = board(TrackedPoses::default());
     let (display_out, display_in) = board(ViewFrame::default());
     let (status_out, status_in) = board(OperatorStatus::default());
+    let (taps, tap_out) = display::taps(&tracer, &times, &poses_in);
     let to_view = Late::<ViewEvent, ViewInput>::default();
     let to_teleop = Late::<TeleopEvent, ()>::default();
     let to_tracker = Late::<TrackerEvent, TrackerInput>::default();
@@ -157,11 +161,10 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     let handback = Arc::new(Mutex::new(None::<TeleopHandback>));
     let actions = TeleopActions::new(io, teleop_config)
         .with_view(Box::new(ToView(to_view.clone())), sample_every);
-    let (teleop_machine, teleop_state) = Watched::new(TeleopMachine::new(TimedTeleop::new(
-        actions,
-        times.clone(),
-        handback.clone(),
-    )));
+    let (teleop_machine, teleop_state) = Watched::new(TeleopMachine::new(
+        TimedTeleop::new(actions, times.clone(), handback.clone())
+            .with_reflected(tap_out.reflected),
+    ));
     let mut process = Process::new(TELEOP, teleop_machine, ())
         .timer(Timer::every(
             Duration::from_millis(1),
@@ -216,7 +219,8 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
             TrackerActions::new(tracker, LockPolicy::default(), poses_out),
             times.clone(),
         )
-        .with_links(links),
+        .with_links(links)
+        .with_panel(tap_out.panel),
     ));
     let tracker = ex
         .add(Process::new(TRACKER, tracker_machine, TrackerInput::None).tracer(&tracer))
@@ -330,6 +334,7 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
         hole_index,
         peg_index,
         realtime,
+        taps,
     })
 }
 

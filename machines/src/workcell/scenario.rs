@@ -102,6 +102,8 @@ pub struct Progress<'a> {
     pub peg_error_mm: Option<f64>,
     /// The simulation's truth (drawn as the arm, the ghost and the force).
     pub truth: &'a Truth,
+    /// What the web viewer reads from the rig's processes.
+    pub taps: &'a super::display::Taps,
 }
 
 /// A change of a supervisor's state.
@@ -273,6 +275,7 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
             view_version: shown.version,
             peg_error_mm,
             truth: &truth,
+            taps: &w.taps,
         });
         let finished = status.done_at.is_some_and(|d| t >= d + rig.linger_s);
         if finished || t >= rig.limit_s {

@@ -15,9 +15,10 @@ use crate::tracker::supervisor::{
 };
 use crate::view::{Event as ViewEvent, ObjectPose, ViewInput};
 use crate::wiring::ports::Late;
+use crate::workcell::display::CameraPanel;
 use crate::workcell::io::ContactEstimate;
 use drivers::can::LinkCounters;
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector3};
 use runtime::board::{BoardReader, BoardWriter};
 use runtime::machine::{ActionResult, Ctx};
 use std::sync::{Arc, Mutex};
@@ -59,6 +60,7 @@ pub struct TimedTeleop<IO: RigIo> {
     times: SharedTimes,
     handback: Arc<Mutex<Option<TeleopHandback>>>,
     tick: Option<Duration>,
+    reflected: Option<BoardWriter<Vector3<f64>>>,
 }
 
 impl<IO: RigIo> TimedTeleop<IO> {
@@ -72,7 +74,15 @@ impl<IO: RigIo> TimedTeleop<IO> {
             times,
             handback,
             tick: None,
+            reflected: None,
         }
+    }
+
+    /// Publish the force reflected to the master after every tick, in the
+    /// slave's axes (for the viewer).
+    pub fn with_reflected(mut self, out: BoardWriter<Vector3<f64>>) -> Self {
+        self.reflected = Some(out);
+        self
     }
 
     /// Record the tick in progress, if any.
@@ -81,6 +91,10 @@ impl<IO: RigIo> TimedTeleop<IO> {
             && let Ok(mut t) = self.times.lock()
         {
             t.teleop_us.push(spent.as_secs_f64() * 1e6);
+        }
+        if let (Some(out), Some(r)) = (self.reflected.as_mut(), self.actions.last_reflected) {
+            let alignment = &self.actions.config.forward.alignment;
+            out.publish(alignment.to_slave(&r.fixed_rows::<3>(0).into_owned()));
         }
     }
 
@@ -202,6 +216,7 @@ pub struct TimedTracker {
     times: SharedTimes,
     links: Option<TrackerLinks>,
     sent: u64,
+    panel: Option<CameraPanel>,
 }
 
 impl TimedTracker {
@@ -211,7 +226,14 @@ impl TimedTracker {
             times,
             links: None,
             sent: 0,
+            panel: None,
         }
+    }
+
+    /// Draw the viewer's camera panel after the tracking cycles.
+    pub fn with_panel(mut self, panel: CameraPanel) -> Self {
+        self.panel = Some(panel);
+        self
     }
 
     /// Post every newly published set of poses to the view controller and
@@ -267,6 +289,9 @@ impl tracker_fsm::Actions for TimedTracker {
             t.tracker_us.push(start.elapsed().as_secs_f64() * 1e6);
         }
         self.send_on();
+        if let (Some(panel), TrackerInput::Frame(set)) = (self.panel.as_mut(), ctx.payload()) {
+            panel.after_cycle(&self.actions.tracker, set);
+        }
         r
     }
 

@@ -7,7 +7,7 @@
 //! then a [`ViewUpdate`] per change of the view controller's frame (time,
 //! [`Camera`], object poses, supervisor states, and for the web viewer the
 //! true poses of tracked objects, [`Force`]s, plotted signals, fired
-//! [`Transition`]s and [`CameraImage`]s).
+//! [`Transition`]s, [`CameraImage`]s and the tracker's lock states).
 //!
 //! # The page
 //!
@@ -120,8 +120,8 @@ impl<S: ViewSink + ?Sized> ViewSink for Box<S> {
 }
 pub use chart::{Chart, ChartError};
 pub use scene::{
-    Camera, CameraImage, Force, Mesh, MeshError, Scene, SceneCamera, SceneError, SceneObject,
-    Transition, ViewUpdate,
+    Camera, CameraImage, Force, Mesh, MeshError, Pixels, Scene, SceneCamera, SceneError,
+    SceneObject, Transition, ViewUpdate,
 };
 pub use web::access::public_warning;
 pub use web::{ViewerConfig, WebStats, WebViewer};

@@ -396,6 +396,10 @@ pub struct ViewUpdate {
     pub transitions: Vec<Transition>,
     /// Camera images, by index into [`Scene::cameras`].
     pub images: Vec<CameraImage>,
+    /// Each tracked object's lock state as the tracker reports it
+    /// (`Locked`, `Degraded` or `Lost`): the page badges the object with it
+    /// and marks it under the tracking-error plot.
+    pub locks: Vec<(String, String)>,
 }
 
 /// A force drawn as an arrow from `at`.
@@ -417,15 +421,55 @@ pub struct Transition {
     pub to: String,
 }
 
-/// An 8-bit grey image from one of the scene's cameras, row-major.
+/// An image from one of the scene's cameras, row-major.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct CameraImage {
     /// Index into [`Scene::cameras`].
     pub camera: usize,
     pub width: u32,
     pub height: u32,
+    pub pixels: Pixels,
+}
+
+/// A camera image's pixels: 8-bit grey (the camera's own picture) or 8-bit
+/// RGB (the picture with the tracker's model drawn over it).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Pixels {
     /// `width * height` bytes.
-    pub grey: Vec<u8>,
+    Grey(Vec<u8>),
+    /// `3 * width * height` bytes, red, green, blue.
+    Rgb(Vec<u8>),
+}
+
+impl CameraImage {
+    /// A grey image of camera `camera`.
+    pub fn grey(camera: usize, width: u32, height: u32, grey: Vec<u8>) -> CameraImage {
+        CameraImage {
+            camera,
+            width,
+            height,
+            pixels: Pixels::Grey(grey),
+        }
+    }
+
+    /// An RGB image of camera `camera`.
+    pub fn rgb(camera: usize, width: u32, height: u32, rgb: Vec<u8>) -> CameraImage {
+        CameraImage {
+            camera,
+            width,
+            height,
+            pixels: Pixels::Rgb(rgb),
+        }
+    }
+
+    /// Whether the pixels fill the image exactly (a renderer draws no other).
+    pub fn is_whole(&self) -> bool {
+        let n = self.width as usize * self.height as usize;
+        match &self.pixels {
+            Pixels::Grey(p) => p.len() == n,
+            Pixels::Rgb(p) => p.len() == 3 * n,
+        }
+    }
 }
 
 #[cfg(test)]

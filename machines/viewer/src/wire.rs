@@ -18,7 +18,8 @@
 //!   "forces":[{"name":..,"at":[x,y,z],"newtons":[x,y,z]}],
 //!   "signals":[{"name":..,"value":..}],
 //!   "transitions":[{"machine":..,"event":..,"from":..,"to":..}],
-//!   "images":[{"camera":i,"width":..,"height":..,"grey":BASE64}]}
+//!   "images":[{"camera":i,"width":..,"height":..,"grey"|"rgb":BASE64}],
+//!   "locks":[{"name":..,"state":..}]}
 //! {"type":"replay","updates":[UPDATE,..]}
 //! ```
 //!
@@ -26,6 +27,9 @@
 //! distance between the two origins (mm) and the angle of the rotation
 //! between them (degrees). `replay` replaces the live stream after the run:
 //! every recorded update, oldest first, for the page's time slider.
+//! An image carries `grey` (one byte a pixel) or `rgb` (three, with the
+//! tracker's model drawn in); `locks` is each tracked object's lock state
+//! (`Locked`, `Degraded`, `Lost`).
 //!
 //! `triangles` cover the faces (concave ones ear-clipped), counter-clockwise
 //! from outside like the faces, each with the index of its face; `edges` are the faces' unique boundary
@@ -33,7 +37,7 @@
 //! rotation matrix and translation.
 
 use crate::chart::Chart;
-use crate::scene::{Mesh, Scene, ViewUpdate};
+use crate::scene::{Mesh, Pixels, Scene, ViewUpdate};
 use base64::Engine as _;
 use nalgebra::{Isometry3, Point3, Unit};
 use serde::Serialize;
@@ -123,7 +127,16 @@ struct ImageMsg {
     camera: usize,
     width: u32,
     height: u32,
-    grey: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    grey: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rgb: Option<String>,
+}
+
+#[derive(Serialize)]
+struct LockMsg<'a> {
+    name: &'a str,
+    state: &'a str,
 }
 
 #[derive(Serialize)]
@@ -158,6 +171,7 @@ struct UpdateMsg<'a> {
     signals: Vec<SignalMsg<'a>>,
     transitions: Vec<TransitionMsg<'a>>,
     images: Vec<ImageMsg>,
+    locks: Vec<LockMsg<'a>>,
 }
 
 fn named_poses(poses: &[(String, Isometry3<f64>)]) -> Vec<NamedPose<'_>> {
@@ -303,13 +317,26 @@ fn update_json(update: &ViewUpdate, with_images: bool) -> String {
         images: update
             .images
             .iter()
-            .filter(|i| with_images && i.grey.len() == i.width as usize * i.height as usize)
-            .map(|i| ImageMsg {
-                camera: i.camera,
-                width: i.width,
-                height: i.height,
-                grey: base64::engine::general_purpose::STANDARD.encode(&i.grey),
+            .filter(|i| with_images && i.is_whole())
+            .map(|i| {
+                let b64 = |p: &[u8]| Some(base64::engine::general_purpose::STANDARD.encode(p));
+                let (grey, rgb) = match &i.pixels {
+                    Pixels::Grey(p) => (b64(p), None),
+                    Pixels::Rgb(p) => (None, b64(p)),
+                };
+                ImageMsg {
+                    camera: i.camera,
+                    width: i.width,
+                    height: i.height,
+                    grey,
+                    rgb,
+                }
             })
+            .collect(),
+        locks: update
+            .locks
+            .iter()
+            .map(|(name, state)| LockMsg { name, state })
             .collect(),
     };
     serde_json::to_string(&msg).unwrap_or_default()
@@ -445,20 +472,13 @@ mod tests {
                 to: "Contact".into(),
             }],
             images: vec![
-                CameraImage {
-                    camera: 1,
-                    width: 2,
-                    height: 1,
-                    grey: vec![0, 255],
-                },
+                CameraImage::grey(1, 2, 1, vec![0, 255]),
                 // The wrong size: left out, not sent half-drawn.
-                CameraImage {
-                    camera: 2,
-                    width: 2,
-                    height: 2,
-                    grey: vec![0],
-                },
+                CameraImage::grey(2, 2, 2, vec![0]),
+                CameraImage::rgb(0, 1, 1, vec![255, 0, 0]),
+                CameraImage::rgb(0, 1, 1, vec![255, 0]),
             ],
+            locks: vec![("peg".into(), "Lost".into())],
             ..ViewUpdate::default()
         };
         let v: serde_json::Value = serde_json::from_str(&update_message(&update)).unwrap();
@@ -470,8 +490,12 @@ mod tests {
         assert_eq!(v["forces"][0]["newtons"][2], -2.5);
         assert_eq!(v["signals"][0]["value"], 2.5);
         assert_eq!(v["transitions"][0]["to"], "Contact");
-        assert_eq!(v["images"].as_array().unwrap().len(), 1);
+        assert_eq!(v["images"].as_array().unwrap().len(), 2);
         assert_eq!(v["images"][0]["grey"], "AP8=");
+        assert!(v["images"][0]["rgb"].is_null());
+        assert_eq!(v["images"][1]["rgb"], "/wAA");
+        assert_eq!(v["locks"][0]["name"], "peg");
+        assert_eq!(v["locks"][0]["state"], "Lost");
         let bare: serde_json::Value =
             serde_json::from_str(&update_message_without_images(&update)).unwrap();
         assert_eq!(bare["images"].as_array().unwrap().len(), 0);

@@ -615,12 +615,7 @@ fn the_arm_moves_between_two_frames_and_the_cameras_show_the_overlay() {
                 signals: vec![("tracking error (mm)".into(), 10.0)],
                 // A flat grey picture from the camera, now and then.
                 images: if k % 5 == 0 {
-                    vec![viewer::CameraImage {
-                        camera: 0,
-                        width: 64,
-                        height: 48,
-                        grey: vec![GREY; 64 * 48],
-                    }]
+                    vec![viewer::CameraImage::grey(0, 64, 48, vec![GREY; 64 * 48])]
                 } else {
                     vec![]
                 },

@@ -379,12 +379,7 @@ fn replay_sends_the_recorded_run_to_new_and_connected_pages() {
     assert_eq!(next_json(&mut early)["type"], "scene");
     for i in 0..5 {
         let mut u = update(i as f64, 0);
-        u.images = vec![viewer::CameraImage {
-            camera: 0,
-            width: 1,
-            height: 1,
-            grey: vec![9],
-        }];
+        u.images = vec![viewer::CameraImage::grey(0, 1, 1, vec![9])];
         web.publish(&u);
     }
     // The live stream carries the image.
@@ -407,14 +402,17 @@ fn replay_sends_the_recorded_run_to_new_and_connected_pages() {
         .map(|u| u["time_s"].as_f64().unwrap())
         .collect();
     assert_eq!(times, [0.0, 1.0, 2.0, 3.0, 4.0]);
-    // The recording leaves the images out.
-    assert!(
-        replay["updates"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .all(|u| u["images"].as_array().unwrap().is_empty())
-    );
+    // The recording leaves the images out, but for the last ones.
+    let with_images: Vec<usize> = replay["updates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+        .filter(|(_, u)| !u["images"].as_array().unwrap().is_empty())
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(with_images, [4]);
+    assert_eq!(replay["updates"][4]["images"][0]["grey"], "CQ==");
     let mut late = connect(&web);
     assert_eq!(next_json(&mut late)["type"], "scene");
     let again = next_json(&mut late);

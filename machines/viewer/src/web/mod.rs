@@ -16,7 +16,9 @@
 //! Every published update is also recorded (up to
 //! [`ViewerConfig::record_limit`]); after the run, [`WebViewer::start_replay`]
 //! or [`WebViewer::serve_replay`] turn the stream into a `replay` message of
-//! the whole run, over which the page shows a time slider.
+//! the whole run, over which the page shows a time slider. The recording
+//! leaves out camera images but for the last update that had some, so the
+//! replay's camera panel still shows the run's last images.
 //!
 //! The page takes `?mode=wire` (hidden-line wireframe) or `?mode=solid`
 //! (shaded, the default), `?view=rig` (the view controller's camera) or
@@ -162,6 +164,9 @@ struct Shared {
     dropped: AtomicU64,
     refused: AtomicU64,
     recorded: Mutex<Vec<Arc<str>>>,
+    /// The last recorded update with camera images, whole: its index in
+    /// `recorded` and its message.
+    last_images: Mutex<Option<(usize, Arc<str>)>>,
     /// The `replay` message, once the run is over.
     replay: Mutex<Option<Arc<str>>>,
 }
@@ -218,6 +223,7 @@ impl WebViewer {
             dropped: AtomicU64::new(0),
             refused: AtomicU64::new(0),
             recorded: Mutex::new(Vec::new()),
+            last_images: Mutex::new(None),
             replay: Mutex::new(None),
         });
         let accept = {
@@ -270,11 +276,12 @@ impl WebViewer {
         {
             let mut rec = lock(&self.shared.recorded);
             if rec.len() < self.shared.config.record_limit {
-                rec.push(if update.images.is_empty() {
-                    msg.clone()
+                if update.images.is_empty() {
+                    rec.push(msg.clone());
                 } else {
-                    wire::update_message_without_images(update).into()
-                });
+                    *lock(&self.shared.last_images) = Some((rec.len(), msg.clone()));
+                    rec.push(wire::update_message_without_images(update).into());
+                }
             }
         }
         self.shared.published.fetch_add(1, Ordering::Relaxed);
@@ -293,7 +300,13 @@ impl WebViewer {
         if replay.is_some() {
             return;
         }
-        let msg: Arc<str> = wire::replay_message(&lock(&self.shared.recorded)).into();
+        let mut updates = lock(&self.shared.recorded).clone();
+        if let Some((i, whole)) = lock(&self.shared.last_images).take()
+            && let Some(u) = updates.get_mut(i)
+        {
+            *u = whole;
+        }
+        let msg: Arc<str> = wire::replay_message(&updates).into();
         *replay = Some(msg.clone());
         drop(replay);
         for c in lock(&self.shared.clients).iter() {

@@ -41,6 +41,7 @@
     overview: null,
     overlay: [],
     picked: null,
+    locks: new Map(), // object -> lock state (Locked, Degraded, Lost)
   };
 
   const canvas = document.getElementById("view");
@@ -400,8 +401,49 @@
       drawSegments(r, arrowSegments(f), pixel(FORCE_COLOURS[i % FORCE_COLOURS.length], 1), false);
     });
     canvas.getContext("2d").putImageData(r.b.image, 0, 0);
+    renderLocks(r);
     renderCameras();
     renderPlots();
+  }
+
+  // The tracker's lock state: a badge by each tracked object (at its
+  // tracked pose, where the workcell canvas shows it) and, when an object
+  // is lost, a banner over the canvas: what is drawn is only a prediction.
+  const LOCK_CLASS = { Locked: "lock-locked", Degraded: "lock-degraded", Lost: "lock-lost" };
+  function renderLocks(r) {
+    const box = document.getElementById("badges");
+    const dpr = window.devicePixelRatio || 1;
+    const badges = [];
+    for (const [name, state] of view.locks) {
+      const obj = view.objects.find((o) => o.name === name);
+      const pose = view.poses.get(name);
+      let at = null;
+      if (obj && pose && r.project && obj.vertices.length) {
+        const c = r.toCam(apply(pose, mean(obj.vertices)));
+        if (c[2] >= NEAR) at = r.project(c);
+      }
+      const b = document.createElement("div");
+      b.className = `badge ${LOCK_CLASS[state] || "lock-unknown"}`;
+      b.dataset.object = name;
+      b.dataset.lock = state;
+      b.textContent = `${name}: ${state}`;
+      if (at && Number.isFinite(at[0]) && Number.isFinite(at[1])) {
+        b.style.left = `${Math.round(at[0] / dpr) + 12}px`;
+        b.style.top = `${Math.round(at[1] / dpr) - 10}px`;
+      } else {
+        b.classList.add("offscreen");
+      }
+      badges.push(b);
+    }
+    box.replaceChildren(...badges);
+    const lost = [...view.locks].filter(([, s]) => s === "Lost").map(([n]) => n);
+    const banner = document.getElementById("lost");
+    banner.style.display = lost.length ? "block" : "none";
+    banner.textContent = lost.length
+      ? `TRACKER LOST: ${lost.join(", ")} (drawn at the tracker's prediction)`
+      : "";
+    document.body.dataset.locks = [...view.locks].map(([n, s]) => `${n}=${s}`).join(",");
+    document.body.dataset.lost = lost.join(",");
   }
 
   // The camera panel: each rig camera's image (the one sent, or else the
@@ -431,8 +473,10 @@
           const sy = Math.min(image.height - 1, Math.floor((y * image.height) / h));
           for (let x = 0; x < w; x++) {
             const sx = Math.min(image.width - 1, Math.floor((x * image.width) / w));
-            const g = image.grey[sy * image.width + sx];
-            r.b.px[y * w + x] = pixel([g, g, g], 1);
+            const k = sy * image.width + sx;
+            r.b.px[y * w + x] = image.rgb
+              ? pixel([image.rgb[3 * k], image.rgb[3 * k + 1], image.rgb[3 * k + 2]], 1)
+              : pixel([image.grey[k], image.grey[k], image.grey[k]], 1);
           }
         }
         const f = cam.f(h);
@@ -441,23 +485,40 @@
       } else {
         r = renderScene(cv, cam, (n) => view.truePoses.get(n) || view.poses.get(n), "solid");
       }
+      // An RGB image is the tracker's own drawing of its model (its
+      // estimate, control points and edges found): nothing is drawn over it.
       let shown = 0;
-      for (const obj of view.objects) {
-        const tracked = view.poses.get(obj.name);
-        if (view.truePoses.has(obj.name) && tracked) {
-          shown += drawSegments(r, edgeSegments(obj, tracked), pixel(OVERLAY, 1), false);
+      if (image && image.rgb) {
+        shown = image.coloured;
+      } else {
+        for (const obj of view.objects) {
+          const tracked = view.poses.get(obj.name);
+          if (view.truePoses.has(obj.name) && tracked) {
+            shown += drawSegments(r, edgeSegments(obj, tracked), pixel(OVERLAY, 1), false);
+          }
         }
       }
       cv.getContext("2d").putImageData(r.b.image, 0, 0);
       cv.dataset.overlay = String(shown);
+      cv.dataset.source = image ? (image.rgb ? "tracker" : "camera") : "scene";
       return shown;
     });
   }
 
   // Live plots: each signal against time over the last PLOT_S seconds (up
   // to the replay slider in a replay), autoscaled, zero always in range.
+  // Cycle times have a long, rare tail: they get a log axis (decades) and
+  // their median and 99th percentile over the window in the title. Under
+  // the tracking error, one band per tracked object shows its lock state.
   const PLOT_S = 10;
   const PLOT_COLOURS = ["#f87171", "#e879f9", "#facc15", "#7dd3fc", "#86efac", "#fdba74"];
+  const LOCK_COLOURS = { Locked: "#22c55e", Degraded: "#eab308", Lost: "#ef4444" };
+  const logAxis = (name) => name.startsWith("cycle time");
+  const lockBands = (name) => name.startsWith("tracking error");
+  function percentile(sorted, q) {
+    if (!sorted.length) return NaN;
+    return sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))];
+  }
   function renderPlots() {
     const cv = document.getElementById("plots");
     const dpr = window.devicePixelRatio || 1;
@@ -473,32 +534,84 @@
     const tFirst = view.history.length ? view.history[0].t : 0;
     const tStart = Math.max(tFirst, tEnd - PLOT_S);
     const span = Math.max(1e-6, tEnd - tStart);
+    const counts = [];
+    let lostMarks = 0;
     names.forEach((name, k) => {
       const x0 = (k % cols) * (w / cols) + 40 * dpr, y0 = Math.floor(k / cols) * (h / rows) + 16 * dpr;
       const pw = w / cols - 50 * dpr, ph = h / rows - 30 * dpr;
-      const pts = view.history
-        .filter((s) => s.t >= tStart && Number.isFinite(s.values.get(name)))
+      const log = logAxis(name);
+      const recent = view.history.filter((s) => s.t >= tStart);
+      const pts = recent
+        .filter((s) => Number.isFinite(s.values.get(name)) && (!log || s.values.get(name) > 0))
         .map((s) => [s.t, s.values.get(name)]);
-      let lo = Math.min(0, ...pts.map((p) => p[1])), hi = Math.max(...pts.map((p) => p[1]), lo + 1e-9);
-      if (!Number.isFinite(hi)) hi = 1;
+      counts.push(`${name}=${pts.length}`);
+      const yOf = log ? (v) => Math.log10(v) : (v) => v;
+      let lo, hi;
+      if (log) {
+        lo = Math.floor(Math.min(...pts.map((p) => yOf(p[1]))));
+        hi = Math.ceil(Math.max(...pts.map((p) => yOf(p[1]))));
+        if (!Number.isFinite(lo) || !Number.isFinite(hi)) { lo = -1; hi = 1; }
+        if (hi <= lo) hi = lo + 1;
+      } else {
+        lo = Math.min(0, ...pts.map((p) => p[1]));
+        hi = Math.max(...pts.map((p) => p[1]), lo + 1e-9);
+        if (!Number.isFinite(hi)) hi = 1;
+      }
       g.strokeStyle = "#4b5563";
       g.strokeRect(x0, y0, pw, ph);
       g.fillStyle = "#9fb3c8";
       g.font = `${11 * dpr}px sans-serif`;
       const last = pts.length ? pts[pts.length - 1][1] : NaN;
-      g.fillText(`${name}: ${Number.isFinite(last) ? last.toPrecision(3) : "-"}`, x0, y0 - 3 * dpr);
-      g.fillText(hi.toPrecision(2), x0 - 38 * dpr, y0 + 10 * dpr);
-      g.fillText(lo.toPrecision(2), x0 - 38 * dpr, y0 + ph);
+      let title = `${name}: ${Number.isFinite(last) ? last.toPrecision(3) : "-"}`;
+      if (log) {
+        const sorted = pts.map((p) => p[1]).sort((a, b) => a - b);
+        const [p50, p99] = [percentile(sorted, 0.5), percentile(sorted, 0.99)];
+        if (sorted.length) title += `  (p50 ${p50.toPrecision(2)}, p99 ${p99.toPrecision(2)}, log axis)`;
+        for (let d = lo; d <= hi; d++) {
+          const y = y0 + ph - ((d - lo) / (hi - lo)) * ph;
+          g.fillText(String(10 ** d < 1 ? (10 ** d).toPrecision(1) : 10 ** d), x0 - 38 * dpr, y + 4 * dpr);
+          g.strokeStyle = "#343a41";
+          g.beginPath(); g.moveTo(x0, y); g.lineTo(x0 + pw, y); g.stroke();
+        }
+      } else {
+        g.fillText(hi.toPrecision(2), x0 - 38 * dpr, y0 + 10 * dpr);
+        g.fillText(lo.toPrecision(2), x0 - 38 * dpr, y0 + ph);
+      }
+      g.fillStyle = "#9fb3c8";
+      g.fillText(title, x0, y0 - 3 * dpr);
+      const xOf = (t) => x0 + ((t - tStart) / span) * pw;
+      if (lockBands(name)) {
+        // One band per object along the bottom, in its lock state's colour.
+        const objects = [];
+        for (const s of recent) for (const n of (s.locks || new Map()).keys()) if (!objects.includes(n)) objects.push(n);
+        const band = 4 * dpr;
+        objects.forEach((obj, j) => {
+          const y = y0 + ph - (j + 1) * (band + dpr);
+          recent.forEach((s, i) => {
+            const state = s.locks && s.locks.get(obj);
+            if (!state) return;
+            if (state === "Lost") lostMarks++;
+            const next = i + 1 < recent.length ? recent[i + 1].t : s.t + span / Math.max(1, recent.length);
+            g.fillStyle = LOCK_COLOURS[state] || "#6b7280";
+            g.fillRect(xOf(s.t), y, Math.max(dpr, xOf(next) - xOf(s.t)), band);
+          });
+          g.fillStyle = "#9fb3c8";
+          g.fillText(obj, x0 + pw - 40 * dpr, y - dpr);
+        });
+      }
       g.strokeStyle = PLOT_COLOURS[k % PLOT_COLOURS.length];
       g.beginPath();
       pts.forEach(([t, v], i) => {
-        const x = x0 + ((t - tStart) / span) * pw, y = y0 + ph - ((v - lo) / (hi - lo)) * ph;
+        const x = xOf(t), y = y0 + ph - ((yOf(v) - lo) / (hi - lo)) * ph;
         if (i === 0) g.moveTo(x, y); else g.lineTo(x, y);
       });
       g.stroke();
     });
     cv.dataset.signals = names.join(",");
     cv.dataset.points = String(view.history.length);
+    cv.dataset.counts = counts.join(";");
+    cv.dataset.logAxes = names.filter(logAxis).join(",");
+    cv.dataset.lostMarks = String(lostMarks);
   }
 
   // Statecharts: nested boxes, one tree per supervisor.
@@ -636,15 +749,26 @@
     view.last = new Map();
     view.history = [];
     view.images = new Map();
+    view.locks = new Map();
   }
 
+  // A grey image, or an RGB one with the tracker's overlay (`coloured`
+  // counts its pixels that are not grey: the overlay's).
   function decodeImage(m) {
     try {
-      const bin = atob(m.grey);
-      if (bin.length !== m.width * m.height) return null;
-      const grey = new Uint8Array(bin.length);
-      for (let i = 0; i < bin.length; i++) grey[i] = bin.charCodeAt(i);
-      return { width: m.width, height: m.height, grey };
+      const rgb = typeof m.rgb === "string";
+      const bin = atob(rgb ? m.rgb : m.grey);
+      if (bin.length !== m.width * m.height * (rgb ? 3 : 1)) return null;
+      const bytes = new Uint8Array(bin.length);
+      for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+      if (!rgb) return { width: m.width, height: m.height, grey: bytes };
+      let coloured = 0;
+      for (let i = 0; i < bytes.length; i += 3) {
+        const hi = Math.max(bytes[i], bytes[i + 1], bytes[i + 2]);
+        const lo = Math.min(bytes[i], bytes[i + 1], bytes[i + 2]);
+        if (hi - lo > 60) coloured++;
+      }
+      return { width: m.width, height: m.height, rgb: bytes, coloured };
     } catch (e) {
       return null;
     }
@@ -672,10 +796,13 @@
       const d = im && decodeImage(im);
       if (d) view.images.set(im.camera, d);
     }
+    if (Array.isArray(msg.locks)) {
+      view.locks = new Map(msg.locks.filter((l) => l && l.name !== undefined).map((l) => [String(l.name), String(l.state)]));
+    }
     if (Number.isFinite(msg.time_s) && Array.isArray(msg.signals) && msg.signals.length) {
       const values = new Map();
       for (const s of msg.signals) if (s && Number.isFinite(s.value)) values.set(String(s.name), s.value);
-      view.history.push({ t: msg.time_s, values });
+      view.history.push({ t: msg.time_s, values, locks: new Map(view.locks) });
       if (view.history.length > HISTORY) view.history.splice(0, view.history.length - HISTORY);
     }
   }
