@@ -27,7 +27,9 @@
 //! `?click=MACHINE/STATE` clicks a statechart box, `?seek=N` moves the replay
 //! slider to update `N`. Its `#status` element, `document.title` and the
 //! body's `data-` attributes (`updates`, `camera`, `mode`, `eye`, `time`,
-//! `active`, `overlay`, `replay`) report what it shows, for tests.
+//! `active`, `overlay`, `replay`, `locks`, `lost`), the plots' (`signals`,
+//! `counts`, `log-axes`, `lost-marks`) and each camera canvas's (`overlay`,
+//! `source`: `tracker`, `camera` or `scene`) report what it shows, for tests.
 
 pub mod access;
 mod http;
