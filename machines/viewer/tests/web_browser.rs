@@ -707,3 +707,213 @@ fn the_replay_slider_moves_the_scene_back() {
         "the slider did not move the box back"
     );
 }
+
+/// A real run of the whole simulated rig (2 s of it: the tracker locks on,
+/// the operator starts its reach), fed to the viewer as the `rig` binary
+/// feeds it, through `machines::workcell::display`: the scene and every
+/// update. Run once for all the tests that look at it.
+fn real_run() -> &'static (Scene, Vec<ViewUpdate>) {
+    use machines::workcell::{display, scenario};
+    static RUN: std::sync::OnceLock<(Scene, Vec<ViewUpdate>)> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let rig = scenario::WholeRig {
+            limit_s: 2.0,
+            ..scenario::WholeRig::default()
+        };
+        let cell = rig.workcell();
+        let mut feed = display::Feed::new(&cell);
+        let (mut updates, mut shown) = (Vec::new(), 0);
+        scenario::run(&rig, |p| {
+            if p.view_version != shown {
+                shown = p.view_version;
+                updates.push(feed.update(p));
+            }
+        })
+        .expect("the whole rig runs");
+        (display::scene(&cell), updates)
+    })
+}
+
+/// `NAME=COUNT;...` as the plots canvas reports its points per signal.
+fn plotted(shot: &Shot, name: &str) -> usize {
+    let counts = shot.attr("counts").unwrap_or_default();
+    counts
+        .split(';')
+        .find_map(|c| c.strip_prefix(&format!("{name}=")))
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0)
+}
+
+/// The tracker's overlay colours (`tracker::overlay`): the model in its lock
+/// state's colour, control points and the edges found.
+fn tracker_overlay_colour([r, g, b]: [u8; 3]) -> bool {
+    let hi = r.max(g).max(b);
+    let lo = r.min(g).min(b);
+    hi > 180 && hi - lo > 120
+}
+
+#[test]
+fn a_real_run_fills_the_plots_the_camera_panel_and_marks_the_last_transition() {
+    let Some(chromium) = chromium_or_skip() else {
+        return;
+    };
+    let (scene, updates) = real_run();
+    let web =
+        WebViewer::replay_of(viewer::ViewerConfig::default(), scene.clone(), updates).unwrap();
+    let tmp = TempDir::new("real");
+    let last = updates.len() - 1;
+    let shot = shot_where(&chromium, &web.url(), &tmp, "real", |s| {
+        s.attr("replay") == Some(last.to_string())
+    });
+    // The reflected force and the cycle time are plotted, the cycle time
+    // on a log axis.
+    assert!(
+        plotted(&shot, "reflected force (N)") > 20,
+        "{:?}",
+        shot.attr("counts")
+    );
+    assert!(
+        plotted(&shot, "cycle time (ms)") > 20,
+        "{:?}",
+        shot.attr("counts")
+    );
+    assert_eq!(shot.attr("log-axes").as_deref(), Some("cycle time (ms)"));
+    // The camera panel shows the three cameras' images as the tracker drew
+    // them, with its model over them.
+    assert_eq!(shot.dom.matches("data-source=\"tracker\"").count(), 3);
+    let (overlay, _) = shot.find_in((720, 0, 1200, 800), tracker_overlay_colour);
+    assert!(
+        overlay > 100,
+        "no tracker overlay in the camera panel ({overlay} px)"
+    );
+    // Each statechart marks the last transition its supervisor fired.
+    let mut marked = Vec::new();
+    for machine in ["teleop", "tracker", "view"] {
+        let Some(t) = updates
+            .iter()
+            .flat_map(|u| &u.transitions)
+            .filter(|t| t.machine == machine)
+            .last()
+        else {
+            continue;
+        };
+        marked.push(machine);
+        let chart = shot
+            .dom
+            .find(&format!("data-machine=\"{machine}\""))
+            .map(|i| &shot.dom[i..])
+            .unwrap();
+        let tag = &chart[..chart.find('>').unwrap()];
+        let mark = format!("data-last=\"{}|{}|{}\"", t.from, t.event, t.to);
+        assert!(tag.contains(&mark), "{machine}: no {mark} in {tag}");
+        // The box of the state it went to is outlined (found by its folded
+        // name, as the page matches trace names to the dialog's spelling).
+        let key = format!("data-key=\"{}\"", t.to.to_lowercase().replace('-', "_"));
+        let at = chart.find(&key).unwrap_or_else(|| panic!("no box {key}"));
+        let open = &chart[chart[..at].rfind('<').unwrap()..at];
+        assert!(
+            open.split('"')
+                .any(|c| c.split_whitespace().any(|w| w == "to")),
+            "{machine}: {} not marked: {open}",
+            t.to
+        );
+    }
+    assert!(
+        marked.contains(&"tracker") && marked.len() >= 2,
+        "{marked:?}"
+    );
+    // The lock state badges each tracked object.
+    let locks = shot.attr("locks").unwrap_or_default();
+    assert!(locks.contains("peg=") && locks.contains("hole="), "{locks}");
+}
+
+#[test]
+fn the_lock_badge_and_the_loss_banner_follow_a_planted_loss() {
+    let Some(chromium) = chromium_or_skip() else {
+        return;
+    };
+    let (scene, run) = real_run();
+    // The real run's updates with the peg's lock planted Lost over a
+    // stretch in the middle (as the tracker reports a pose it lost).
+    let n = run.len();
+    let (from, to) = (n / 2, n / 2 + 10);
+    let updates: Vec<ViewUpdate> = run
+        .iter()
+        .enumerate()
+        .map(|(i, u)| {
+            let mut u = u.clone();
+            if (from..to).contains(&i) {
+                for (name, state) in &mut u.locks {
+                    if name == "peg" {
+                        *state = "Lost".into();
+                    }
+                }
+            }
+            u
+        })
+        .collect();
+    let peg = |u: &ViewUpdate| {
+        u.locks
+            .iter()
+            .find(|(n, _)| n == "peg")
+            .map(|(_, s)| s.clone())
+    };
+    let (before, after) = (from - 1, n - 1);
+    for i in [before, after] {
+        assert!(
+            peg(&updates[i]).is_some_and(|s| s != "Lost"),
+            "the real run lost the peg at {i}"
+        );
+    }
+    let web =
+        WebViewer::replay_of(viewer::ViewerConfig::default(), scene.clone(), &updates).unwrap();
+    let tmp = TempDir::new("loss");
+    let at = |i: usize, tag: &str| {
+        let url = format!("{}?view=rig&seek={i}", web.url());
+        shot_where(&chromium, &url, &tmp, tag, |s| {
+            s.attr("replay") == Some(i.to_string())
+        })
+    };
+    let badge = |s: &Shot| {
+        let i = s.dom.find("class=\"badge ")?;
+        let tail = &s.dom[i..];
+        let key = "data-lock=\"";
+        let j = tail.find(key)? + key.len();
+        let end = tail[j..].find('"')? + j;
+        Some((tail[..40].to_string(), tail[j..end].to_string()))
+    };
+    let lost_banner = |s: &Shot| s.find(|[r, g, b]| r > 160 && g < 50 && b < 50).0;
+
+    let ok = at(before, "before");
+    assert_eq!(ok.attr("lost").as_deref(), Some(""));
+    assert!(
+        !ok.dom.contains("data-lock=\"Lost\""),
+        "Lost before the loss"
+    );
+    let lost = at(from + 5, "lost");
+    assert_eq!(lost.attr("lost").as_deref(), Some("peg"));
+    assert!(
+        lost.dom.contains("data-object=\"peg\" data-lock=\"Lost\""),
+        "{:?}",
+        badge(&lost)
+    );
+    assert!(lost.dom.contains("TRACKER LOST: peg"));
+    assert!(
+        lost_banner(&lost) > 200,
+        "no red banner or badge ({} px)",
+        lost_banner(&lost)
+    );
+    assert!(lost_banner(&ok) < lost_banner(&lost) / 4);
+    // The tracking-error plot marks the lost stretch.
+    let marks: usize = lost
+        .attr("lost-marks")
+        .and_then(|m| m.parse().ok())
+        .unwrap_or(0);
+    assert!(marks >= 5, "{marks} lost marks");
+    let back = at(after, "after");
+    assert_eq!(back.attr("lost").as_deref(), Some(""));
+    assert!(back.dom.contains(&format!(
+        "data-object=\"peg\" data-lock=\"{}\"",
+        peg(&updates[after]).unwrap()
+    )));
+}
