@@ -792,8 +792,8 @@ fn a_real_run_fills_the_plots_the_camera_panel_and_marks_the_last_transition() {
         let Some(t) = updates
             .iter()
             .flat_map(|u| &u.transitions)
-            .filter(|t| t.machine == machine)
-            .last()
+            .rev()
+            .find(|t| t.machine == machine)
         else {
             continue;
         };
