@@ -345,11 +345,12 @@ fn run_whole_rig(args: &RunArgs, rig: whole_rig::WholeRig) -> Result<Outcome, St
     let mut shown = 0;
     let mut progress = RunProgress::new((rig.limit_s * 1e3).round() as u64, "ms (limit)");
     let outcome = whole_rig::run(&rig, |p| {
+        let mut feed = world::display::Feed::new(&cell);
         if let Some(web) = &web
             && p.view_version != shown
         {
             shown = p.view_version;
-            web.publish(&world::display::update(p, &cell));
+            web.publish(&feed.update(p));
         }
         if pace && rig.executor == runtime::ExecutorKind::Sim {
             let ahead = p.t - started.elapsed().as_secs_f64();

@@ -24,4 +24,6 @@ pub struct Progress<'a> {
     pub peg_error_mm: Option<f64>,
     /// The simulation's truth (drawn as the arm, the ghost and the force).
     pub truth: &'a Truth,
+    /// What the web viewer reads from the rig's processes.
+    pub taps: &'a crate::world::display::Taps,
 }

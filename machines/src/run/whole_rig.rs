@@ -170,6 +170,7 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
             view_version: shown.version,
             peg_error_mm,
             truth: &truth,
+            taps: &w.taps,
         });
         let finished = status.done_at.is_some_and(|d| t >= d + rig.linger_s);
         if finished || t >= rig.limit_s {

@@ -31,6 +31,7 @@ use crate::view::{
     ViewFrame, ViewInput,
 };
 use crate::world::devices::SimCanRig;
+use crate::world::display::{self, Taps};
 use crate::world::io::{HandInput, Truth, WorkcellIo};
 use crate::world::layout::Workcell;
 use crate::world::operator::{HandMapping, operator_config};
@@ -79,6 +80,8 @@ pub struct Wired {
     pub probes: crate::faults::Probes,
     /// The virtual CAN bus between teleop and the devices (its log records the frames).
     pub bus: drivers::can::VirtualBus,
+    /// What the web viewer reads from the running rig.
+    pub taps: Taps,
 }
 
 /// Each supervisor's state, as it runs.
@@ -145,6 +148,7 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     let (poses_out, poses_in) = board(TrackedPoses::default());
     let (display_out, display_in) = board(ViewFrame::default());
     let (status_out, status_in) = board(OperatorStatus::default());
+    let (taps, tap_out) = display::taps(&tracer, &times, &poses_in);
     let to_view = Late::<ViewEvent, ViewInput>::default();
     let to_teleop = Late::<TeleopEvent, ()>::default();
     let to_tracker = Late::<TrackerEvent, TrackerInput>::default();
@@ -162,11 +166,10 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     let actions = TeleopActions::new(io, teleop_config)
         .with_contact(contact_in)
         .with_view(Box::new(ToView(to_view.clone())), sample_every);
-    let (teleop_machine, teleop_state) = Watched::new(TeleopMachine::new(TimedTeleop::new(
-        actions,
-        times.clone(),
-        handback.clone(),
-    )));
+    let (teleop_machine, teleop_state) = Watched::new(TeleopMachine::new(
+        TimedTeleop::new(actions, times.clone(), handback.clone())
+            .with_reflected(tap_out.reflected),
+    ));
     let mut process = Process::new(TELEOP, teleop_machine, ())
         .timer(Timer::every(
             Duration::from_millis(1),
@@ -221,7 +224,8 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
             TrackerActions::new(tracker, LockPolicy::default(), poses_out),
             times.clone(),
         )
-        .with_links(links),
+        .with_links(links)
+        .with_panel(tap_out.panel),
     ));
     let tracker = ex
         .add(Process::new(TRACKER, tracker_machine, TrackerInput::None).tracer(&tracer))
@@ -338,6 +342,7 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
         realtime,
         bus,
         probes,
+        taps,
     })
 }
 

@@ -12,6 +12,3 @@ pub mod display;
 pub mod io;
 pub mod layout;
 pub mod operator;
-
-// `display` reads the run's progress as `super::scenario::Progress`.
-use crate::run::scenario;
