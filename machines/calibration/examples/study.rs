@@ -1,5 +1,5 @@
 //! The simulation study of `calibration::study`, in full:
-//! `cargo run --release -p calibration --example study [-- seeds=N] [outliers]`
+//! `cargo run --release -p calibration --example study [-- seeds=N] [rms=MM,..] [coherence=M,..] [outliers]`
 //!
 //! Prints the table of mean `|dfx|` (pixels) per model and cell, the
 //! learned model's ratios to the oracle and to the better baseline, its
@@ -15,6 +15,21 @@ fn main() {
         .find_map(|a| a.strip_prefix("seeds=").and_then(|v| v.parse::<u64>().ok()))
     {
         config.seeds = (1..=n).collect();
+    }
+    // `rms=0.5,1` (mm) and `coherence=0.5` (m) run part of the table.
+    let list = |key: &str, scale: f64| {
+        args.iter().find_map(|a| a.strip_prefix(key)).map(|v| {
+            v.split(',')
+                .filter_map(|x| x.parse::<f64>().ok())
+                .map(|x| x * scale)
+                .collect::<Vec<_>>()
+        })
+    };
+    if let Some(r) = list("rms=", 1e-3) {
+        config.rms = r;
+    }
+    if let Some(c) = list("coherence=", 1.0) {
+        config.coherence = c;
     }
     let t = std::time::Instant::now();
     let cells = study::run(&config, |c| {

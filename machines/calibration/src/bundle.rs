@@ -63,7 +63,7 @@ use crate::dense::BlockedCholesky;
 use crate::error::{self, CalibrationError};
 use crate::lm::{self, LeastSquaresProblem, LmConfig, LmReport, NormalEquations};
 use crate::pinhole::{self, CameraVector};
-use crate::world_model::{self, WorldPointModel};
+use crate::world_model::{WorldPointModel, WorldPrior};
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -153,10 +153,8 @@ pub struct BundleProblem {
     observations: Vec<Observation>,
     weight: f64,
     world: DVector<f64>,
-    /// `S_X^-1`, `None` for the fixed model.
-    information: Option<DMatrix<f64>>,
-    /// `ln det S_X` (zero for the fixed model).
-    prior_ln_det: f64,
+    /// `S_X^-1` and `ln det S_X`, `None` for the fixed model.
+    prior: Option<WorldPrior>,
     /// Whether `S_X^-1` couples points (the correlated model).
     dense_prior: bool,
     solver: LinearSolver,
@@ -165,6 +163,18 @@ pub struct BundleProblem {
 impl BundleProblem {
     /// Check the input and precompute the world-point information matrix.
     pub fn new(input: &BundleInput) -> Result<Self, CalibrationError> {
+        Self::checked(input, None)
+    }
+
+    /// [`Self::new`] with the world prior already built (by
+    /// [`WorldPrior::new`] from `input.world`, `input.model` and blocks
+    /// that `input.world_blocks` then need not repeat): the hyperparameter
+    /// search builds one per coherence length and rescales it.
+    pub fn with_prior(input: &BundleInput, prior: WorldPrior) -> Result<Self, CalibrationError> {
+        Self::checked(input, Some(prior))
+    }
+
+    fn checked(input: &BundleInput, given: Option<WorldPrior>) -> Result<Self, CalibrationError> {
         let (nc, np) = (input.cameras.len(), input.world.len());
         error::check_image_sigma(input.image_sigma)?;
         let mut seen = vec![0usize; nc];
@@ -192,22 +202,19 @@ impl BundleProblem {
             return Err(CalibrationError::NoObservations { camera });
         }
         error::check_world(&input.world)?;
-        let (information, prior_ln_det) = if input.model.adjusts_points() {
-            if input.world_blocks.len() != np {
-                return Err(CalibrationError::CovarianceCount {
-                    blocks: input.world_blocks.len(),
-                    points: np,
-                });
+        let prior = match given {
+            _ if !input.model.adjusts_points() => None,
+            Some(p) => Some(p),
+            None => {
+                if input.world_blocks.len() != np {
+                    return Err(CalibrationError::CovarianceCount {
+                        blocks: input.world_blocks.len(),
+                        points: np,
+                    });
+                }
+                error::check_point_covariances(&input.world_blocks)?;
+                WorldPrior::new(&input.world, &input.world_blocks, input.model)?
             }
-            error::check_point_covariances(&input.world_blocks)?;
-            let cov = world_model::world_covariance(&input.world, &input.world_blocks, input.model)
-                .ok_or(CalibrationError::CovarianceNotPositiveDefinite(
-                    "no covariance",
-                ))?;
-            let (info, ln_det) = world_model::information_and_ln_det(&cov)?;
-            (Some(info), ln_det)
-        } else {
-            (None, 0.0)
         };
         let world =
             DVector::from_iterator(3 * np, input.world.iter().flat_map(|p| p.iter().copied()));
@@ -217,8 +224,7 @@ impl BundleProblem {
             observations: input.observations.clone(),
             weight: 1.0 / (input.image_sigma * input.image_sigma),
             world,
-            information,
-            prior_ln_det,
+            prior,
             dense_prior: matches!(input.model, WorldPointModel::Correlated { .. }),
             solver: LinearSolver::default(),
         })
@@ -232,7 +238,7 @@ impl BundleProblem {
 
     /// `ln det S_X` of the world prior (zero for the fixed model).
     pub fn prior_ln_det(&self) -> f64 {
-        self.prior_ln_det
+        self.prior.as_ref().map_or(0.0, |p| p.ln_det)
     }
 
     /// The structured solution of the damped normal equations (module
@@ -379,7 +385,7 @@ impl BundleProblem {
     }
 
     fn adjusts_points(&self) -> bool {
-        self.information.is_some()
+        self.prior.is_some()
     }
 
     /// The starting parameter vector: cameras, then the measured points.
@@ -479,8 +485,9 @@ impl BundleProblem {
         for r in 0..m {
             w[(r, r)] = self.weight;
         }
-        if let Some(info) = &self.information {
-            w.view_mut((m, m), (extra, extra)).copy_from(info);
+        if let Some(p) = &self.prior {
+            w.view_mut((m, m), (extra, extra))
+                .copy_from(&p.information.to_dense());
         }
         w
     }
@@ -505,9 +512,9 @@ impl BundleProblem {
     }
 
     fn world_term(&self, x: &DVector<f64>) -> Option<(DVector<f64>, f64)> {
-        let info = self.information.as_ref()?;
+        let info = &self.prior.as_ref()?.information;
         let d = &self.world - x.rows(10 * self.cameras, 3 * self.points);
-        let wd = info * &d;
+        let wd = info.apply(&d);
         let c = d.dot(&wd);
         Some((wd, c))
     }
@@ -578,10 +585,9 @@ impl LeastSquaresProblem for BundleProblem {
                 gp += jp_t * e;
             }
         }
-        if let (Some(info), Some((wd, c))) = (&self.information, self.world_term(x)) {
+        if let (Some(prior), Some((wd, c))) = (&self.prior, self.world_term(x)) {
             let np = 3 * self.points;
-            let mut b = h.view_mut((pbase, pbase), (np, np));
-            b += info;
+            prior.information.add_to(&mut h, pbase);
             let mut gp = g.rows_mut(pbase, np);
             gp += wd;
             cost += c;
@@ -615,7 +621,29 @@ pub fn bundle_adjust_with(
     config: &LmConfig,
     solver: LinearSolver,
 ) -> Result<BundleResult, CalibrationError> {
-    let problem = BundleProblem::new(input)?.with_solver(solver);
+    adjust(
+        BundleProblem::new(input)?.with_solver(solver),
+        input,
+        config,
+    )
+}
+
+/// [`bundle_adjust`] under a world prior already built for `input`
+/// ([`BundleProblem::with_prior`]).
+pub fn bundle_adjust_with_prior(
+    input: &BundleInput,
+    prior: WorldPrior,
+    config: &LmConfig,
+) -> Result<BundleResult, CalibrationError> {
+    adjust(BundleProblem::with_prior(input, prior)?, input, config)
+}
+
+fn adjust(
+    problem: BundleProblem,
+    input: &BundleInput,
+    config: &LmConfig,
+) -> Result<BundleResult, CalibrationError> {
+    let solver = problem.solver;
     let mut x = problem.initial_parameters(&input.cameras);
     let report = lm::minimise(&problem, &mut x, config);
     let normal = problem
@@ -651,7 +679,7 @@ pub fn bundle_adjust_with(
         .map(|j| camera_cov.fixed_view::<10, 10>(10 * j, 10 * j).into_owned())
         .collect();
     let rms_reprojection = problem.rms_reprojection(&x).unwrap_or(f64::NAN);
-    let ln_evidence = -0.5 * (normal.cost + problem.prior_ln_det + ln_det);
+    let ln_evidence = -0.5 * (normal.cost + problem.prior_ln_det() + ln_det);
     Ok(BundleResult {
         cameras,
         points,

@@ -79,17 +79,18 @@ impl BlockedCholesky {
         let mut k = 0;
         while k < n {
             let h = BLOCK.min(n - k);
+            // The solved rows and this block row, both views of `x` (no copies).
+            let (done, mut xk) = x.rows_range_pair_mut(0..k, k..k + h);
             if k > 0 {
-                let done = x.rows(0, k).clone_owned();
-                let mut xk = x.rows_mut(k, h);
                 xk.gemm(-1.0, &self.l.view((k, 0), (h, k)), &done, 1.0);
             }
-            let lkk = self.l.view((k, k), (h, h)).clone_owned();
-            let mut xk = x.rows(k, h).clone_owned();
-            if !lkk.solve_lower_triangular_mut(&mut xk) {
+            if !self
+                .l
+                .view((k, k), (h, h))
+                .solve_lower_triangular_mut(&mut xk)
+            {
                 return None;
             }
-            x.rows_mut(k, h).copy_from(&xk);
             k += h;
         }
         Some(x)

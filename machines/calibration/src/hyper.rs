@@ -40,14 +40,15 @@
 //! A hyperparameter fixed by the user costs nothing. The fixed model has
 //! none. [`ModelChoice::Auto`] takes the largest and says by how much.
 
-use crate::bundle::{BundleInput, BundleResult, bundle_adjust};
+use crate::bundle::{BundleInput, BundleResult, bundle_adjust, bundle_adjust_with_prior};
 use crate::error::CalibrationError;
 use crate::lm::LmConfig;
 use crate::pinhole::CameraVector;
 use crate::pipeline::CalibrationData;
-use crate::world_model::WorldPointModel;
+use crate::world_model::{WorldPointModel, WorldPrior};
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 
 /// Which world-point model to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -189,6 +190,9 @@ struct Evaluator<'a> {
     warm: Vec<CameraVector>,
     best: Option<(f64, BundleResult, (f64, f64))>,
     evaluations: usize,
+    /// The unit-scale prior per coherence length (`ln lambda` bits; 0 for
+    /// the uncorrelated model).
+    priors: HashMap<u64, WorldPrior>,
 }
 
 impl<'a> Evaluator<'a> {
@@ -205,13 +209,28 @@ impl<'a> Evaluator<'a> {
         let input = BundleInput {
             cameras: self.warm.clone(),
             world: self.data.world.clone(),
-            world_blocks: self.data.world_blocks.iter().map(|b| b * (s * s)).collect(),
+            world_blocks: Vec::new(),
             observations: self.data.observations.clone(),
             image_sigma: self.data.image_sigma,
             model,
         };
         self.evaluations += 1;
-        match bundle_adjust(&input, self.lm) {
+        // One factorisation of the prior per coherence length; a scale
+        // only rescales it.
+        let key = if correlated { v.to_bits() } else { 0 };
+        let unit = match self.priors.get(&key) {
+            Some(p) => Ok(p.clone()),
+            None => {
+                WorldPrior::new(&self.data.world, &self.data.world_blocks, model).and_then(|p| {
+                    let p = p.ok_or(CalibrationError::CovarianceNotPositiveDefinite(
+                        "world-point covariance",
+                    ))?;
+                    self.priors.insert(key, p.clone());
+                    Ok(p)
+                })
+            }
+        };
+        match unit.and_then(|p| bundle_adjust_with_prior(&input, p.scaled(s * s), self.lm)) {
             Ok(r) if r.ln_evidence.is_finite() => {
                 let z = r.ln_evidence;
                 if self.best.as_ref().is_none_or(|(b, _, _)| z > *b) {
@@ -297,6 +316,7 @@ pub fn fit(
         warm: seed.to_vec(),
         best: None,
         evaluations: 0,
+        priors: HashMap::new(),
     };
     let (u0, u1) = (config.scale_range.0.ln(), config.scale_range.1.ln());
     let (v0, v1) = (config.coherence_range.0.ln(), config.coherence_range.1.ln());

@@ -24,7 +24,7 @@
 
 use crate::dense::BlockedCholesky;
 use crate::error::CalibrationError;
-use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, SymmetricEigen, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// The thesis's coherence length, metres.
@@ -120,6 +120,133 @@ pub fn information_and_ln_det(cov: &DMatrix<f64>) -> Result<(DMatrix<f64>, f64),
     let chol = BlockedCholesky::new(cov.clone()).ok_or(not_pd.clone())?;
     let info = chol.inverse().ok_or(not_pd)?;
     Ok((info, chol.ln_det()))
+}
+
+/// The world prior's information `S_X^-1`, in the form its model allows:
+/// 3x3 blocks for the uncorrelated model (no point couples another, so
+/// nothing larger is ever formed), one dense matrix for the correlated one.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Information {
+    Blocks(Vec<Matrix3<f64>>),
+    Dense(DMatrix<f64>),
+}
+
+impl Information {
+    /// `S_X^-1 d` for the stacked point vector `d`.
+    pub fn apply(&self, d: &DVector<f64>) -> DVector<f64> {
+        match self {
+            Information::Dense(m) => m * d,
+            Information::Blocks(b) => {
+                let mut out = DVector::zeros(d.len());
+                for (i, m) in b.iter().enumerate() {
+                    out.fixed_rows_mut::<3>(3 * i)
+                        .copy_from(&(m * d.fixed_rows::<3>(3 * i)));
+                }
+                out
+            }
+        }
+    }
+
+    /// Add `S_X^-1` to the square block of `h` that starts at `base`.
+    pub fn add_to(&self, h: &mut DMatrix<f64>, base: usize) {
+        match self {
+            Information::Dense(m) => {
+                let n = m.nrows();
+                let mut v = h.view_mut((base, base), (n, n));
+                v += m;
+            }
+            Information::Blocks(b) => {
+                for (i, m) in b.iter().enumerate() {
+                    let mut v = h.fixed_view_mut::<3, 3>(base + 3 * i, base + 3 * i);
+                    v += m;
+                }
+            }
+        }
+    }
+
+    /// The whole matrix (for checks).
+    pub fn to_dense(&self) -> DMatrix<f64> {
+        match self {
+            Information::Dense(m) => m.clone(),
+            Information::Blocks(b) => {
+                let mut m = DMatrix::zeros(3 * b.len(), 3 * b.len());
+                self.add_to(&mut m, 0);
+                m
+            }
+        }
+    }
+
+    /// The information of the covariance scaled by `s2`.
+    pub fn scaled(&self, s2: f64) -> Information {
+        match self {
+            Information::Dense(m) => Information::Dense(m / s2),
+            Information::Blocks(b) => Information::Blocks(b.iter().map(|m| m / s2).collect()),
+        }
+    }
+}
+
+/// A world prior ready for the bundle: its information and `ln det S_X`.
+/// Built once per covariance shape (model and coherence length); a prior
+/// scale only rescales it ([`Self::scaled`]), which is what lets the
+/// hyperparameter search reuse one factorisation for every scale.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldPrior {
+    pub information: Information,
+    pub ln_det: f64,
+}
+
+impl WorldPrior {
+    /// The prior of `model` over `points` with per-point covariances
+    /// `blocks`, or `None` for the fixed model.
+    pub fn new(
+        points: &[Vector3<f64>],
+        blocks: &[Matrix3<f64>],
+        model: WorldPointModel,
+    ) -> Result<Option<WorldPrior>, CalibrationError> {
+        let not_pd = CalibrationError::CovarianceNotPositiveDefinite("world-point covariance");
+        match model {
+            WorldPointModel::Fixed => Ok(None),
+            WorldPointModel::Uncorrelated => {
+                let mut ln_det = 0.0;
+                let mut info = Vec::with_capacity(blocks.len());
+                for b in blocks.iter().take(points.len()) {
+                    let chol = b.cholesky().ok_or(not_pd.clone())?;
+                    ln_det += 2.0
+                        * chol
+                            .l_dirty()
+                            .diagonal()
+                            .iter()
+                            .map(|v| v.ln())
+                            .sum::<f64>();
+                    info.push(chol.inverse());
+                }
+                Ok(Some(WorldPrior {
+                    information: Information::Blocks(info),
+                    ln_det,
+                }))
+            }
+            WorldPointModel::Correlated { .. } => {
+                let cov = world_covariance(points, blocks, model).ok_or(not_pd)?;
+                let (info, ln_det) = information_and_ln_det(&cov)?;
+                Ok(Some(WorldPrior {
+                    information: Information::Dense(info),
+                    ln_det,
+                }))
+            }
+        }
+    }
+
+    /// The prior of the covariance `s2 S_X`.
+    pub fn scaled(&self, s2: f64) -> WorldPrior {
+        let n = match &self.information {
+            Information::Dense(m) => m.nrows(),
+            Information::Blocks(b) => 3 * b.len(),
+        };
+        WorldPrior {
+            information: self.information.scaled(s2),
+            ln_det: self.ln_det + n as f64 * s2.ln(),
+        }
+    }
 }
 
 #[cfg(test)]
