@@ -130,6 +130,22 @@ fn arr3(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
+/// A world-point model with the scale of its prior: the kinematic prior's
+/// covariance times `scale^2` (1 is the prior as it stands).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScaledModel {
+    pub model: WorldPointModel,
+    pub scale: f64,
+}
+
+/// The thesis's three models with the kinematic prior as it stands.
+pub fn thesis_scaled_models() -> Vec<ScaledModel> {
+    thesis_models()
+        .into_iter()
+        .map(|model| ScaledModel { model, scale: 1.0 })
+        .collect()
+}
+
 /// Run the three models on all points, and on the first `n` for each `n` in
 /// `counts` (Figure 4.11, camera `curve_camera`).
 pub fn run(
@@ -139,7 +155,35 @@ pub fn run(
     curve_camera: usize,
     config: &LmConfig,
 ) -> Result<ExperimentReport, CalibrationError> {
+    run_models(
+        scene,
+        observations,
+        counts,
+        curve_camera,
+        config,
+        &thesis_scaled_models(),
+    )
+}
+
+/// [`run`] with the given models and prior scales (`rig calibrate --sim
+/// --report` passes the hyperparameters it learned).
+pub fn run_models(
+    scene: &SimScene,
+    observations: &[Observation],
+    counts: &[usize],
+    curve_camera: usize,
+    config: &LmConfig,
+    models: &[ScaledModel],
+) -> Result<ExperimentReport, CalibrationError> {
     let data = scene_data(scene, observations);
+    let scaled = |m: &ScaledModel| CalibrationData {
+        world_blocks: data
+            .world_blocks
+            .iter()
+            .map(|b| b * m.scale.powi(2))
+            .collect(),
+        ..data.clone()
+    };
     let truth: Vec<[f64; 4]> = scene
         .cameras
         .iter()
@@ -155,8 +199,9 @@ pub fn run(
     let mut table = Vec::new();
     let mut summaries = Vec::new();
     let mut movements = Vec::new();
-    for model in thesis_models() {
-        let cal = calibrate(&data, model, config)?;
+    for m in models {
+        let model = m.model;
+        let cal = calibrate(&scaled(m), model, config)?;
         let b = &cal.bundle;
         let mut focal = 0.0;
         let mut pp = 0.0;
@@ -221,7 +266,9 @@ pub fn run(
         }
     }
     let mut intrinsic_curves = Vec::new();
-    for model in thesis_models() {
+    for m in models {
+        let model = m.model;
+        let data = scaled(m);
         let mut curves: Vec<IntrinsicsCurve> = truth
             .iter()
             .enumerate()

@@ -309,6 +309,9 @@ pub fn fit(
             bundle,
         });
     }
+    // The evaluator builds its priors without the bundle's input checks:
+    // name a bad point covariance here.
+    crate::error::check_point_covariances(&data.world_blocks)?;
     let correlated = matches!(model, ModelChoice::Correlated | ModelChoice::Auto);
     let mut ev = Evaluator {
         data,

@@ -347,6 +347,38 @@ mod tests {
     }
 
     #[test]
+    fn the_prior_in_blocks_equals_the_dense_inverse_and_rescales() {
+        let (pts, blocks) = scene(12, 4);
+        for model in [WorldPointModel::Uncorrelated, WorldPointModel::correlated()] {
+            let prior = WorldPrior::new(&pts, &blocks, model).unwrap().unwrap();
+            let cov = world_covariance(&pts, &blocks, model).unwrap();
+            let (info, ln_det) = information_and_ln_det(&cov).unwrap();
+            let dense = prior.information.to_dense();
+            assert!((&dense - &info).amax() <= 1e-6 * info.amax(), "{model:?}");
+            assert!((prior.ln_det - ln_det).abs() <= 1e-9 * ln_det.abs());
+            // Rescaling equals building the prior of the scaled blocks.
+            let s2 = 7.5;
+            let scaled: Vec<Matrix3<f64>> = blocks.iter().map(|b| b * s2).collect();
+            let direct = WorldPrior::new(&pts, &scaled, model).unwrap().unwrap();
+            let r = prior.scaled(s2);
+            let (a, b) = (r.information.to_dense(), direct.information.to_dense());
+            assert!((&a - &b).amax() <= 1e-6 * b.amax(), "{model:?}");
+            assert!((r.ln_det - direct.ln_det).abs() <= 1e-9 * direct.ln_det.abs());
+            let d = DVector::from_fn(3 * pts.len(), |i, _| (i as f64 * 0.37).sin() * 1e-4);
+            let (ra, rb) = (prior.information.apply(&d), &info * &d);
+            assert!((&ra - &rb).amax() <= 1e-6 * rb.amax(), "{model:?}");
+        }
+        assert!(
+            WorldPrior::new(&pts, &blocks, WorldPointModel::Fixed)
+                .unwrap()
+                .is_none()
+        );
+        let mut bad = blocks.clone();
+        bad[3] = -bad[3];
+        assert!(WorldPrior::new(&pts, &bad, WorldPointModel::Uncorrelated).is_err());
+    }
+
+    #[test]
     fn coincident_points_are_fully_correlated() {
         let b = Matrix3::from_diagonal(&Vector3::new(1e-7, 2e-7, 3e-7));
         let pts = vec![Vector3::zeros(), Vector3::zeros()];

@@ -265,3 +265,32 @@ fn structured_damped_steps_equal_the_dense_ones() {
         }
     }
 }
+
+#[test]
+fn a_rescaled_prior_gives_the_bundle_of_the_scaled_blocks() {
+    use calibration::bundle::bundle_adjust_with_prior;
+    use calibration::world_model::WorldPrior;
+    let scene = small_scene();
+    let obs = scene.synthetic_observations(0.1, 6);
+    for model in [WorldPointModel::Uncorrelated, WorldPointModel::correlated()] {
+        let mut inp = input(&scene, model, obs.clone());
+        let s2 = 9.0;
+        let unit = WorldPrior::new(&inp.world, &inp.world_blocks, model)
+            .unwrap()
+            .unwrap();
+        let via_prior =
+            bundle_adjust_with_prior(&inp, unit.scaled(s2), &LmConfig::default()).unwrap();
+        inp.world_blocks.iter_mut().for_each(|b| *b *= s2);
+        let direct = bundle_adjust(&inp, &LmConfig::default()).unwrap();
+        assert_relative_eq!(
+            via_prior.ln_evidence,
+            direct.ln_evidence,
+            max_relative = 1e-9
+        );
+        // The same minimum to the LM's tolerance (the two priors differ in
+        // rounding, so the iterations do too).
+        for (a, b) in via_prior.cameras.iter().zip(&direct.cameras) {
+            assert_relative_eq!(*a, *b, max_relative = 1e-6, epsilon = 1e-8);
+        }
+    }
+}
