@@ -46,7 +46,7 @@
 pub mod supervisor;
 pub mod workcell;
 
-use calibration::experiment;
+use calibration::experiment::{self, ScaledModel};
 use calibration::hyper::{CandidateSummary, Estimate, HyperConfig, ModelChoice, prior_rms};
 use calibration::observations::ObservationsFile;
 use calibration::offline::{OfflineConfig, OfflineResult, calibrate_offline};
@@ -350,6 +350,28 @@ fn add_offline(summary: &mut CalibrationSummary, off: &OfflineResult) {
     summary.warnings.extend(off.gate.warning());
 }
 
+/// The report's three models: the thesis's, each with the hyperparameters
+/// this run learned for it where it fitted that model (so Table 4.1 and the
+/// figures show the models as calibrated, not the raw kinematic prior).
+fn report_models(candidates: &[CandidateSummary]) -> Vec<ScaledModel> {
+    experiment::thesis_scaled_models()
+        .into_iter()
+        .map(|m| {
+            let Some(c) = candidates.iter().find(|c| c.model == m.model.name()) else {
+                return m;
+            };
+            let scale = c.scale.map_or(m.scale, |e| e.value);
+            let model = match (m.model, c.coherence) {
+                (WorldPointModel::Correlated { .. }, Some(e)) => WorldPointModel::Correlated {
+                    coherence_length: e.value,
+                },
+                (model, _) => model,
+            };
+            ScaledModel { model, scale }
+        })
+        .collect()
+}
+
 #[derive(Serialize)]
 struct CalibrationJson<'a> {
     summary: &'a CalibrationSummary,
@@ -463,7 +485,8 @@ pub fn run(args: &CalibrateArgs) -> Result<CalibrationSummary, String> {
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         if let Some(scene) = &scene {
             let counts: Vec<usize> = (10..=scene.points.len()).step_by(5).collect();
-            let rep = experiment::run(scene, &data.observations, &counts, 0, &lm)
+            let models = report_models(&off.selection.candidates);
+            let rep = experiment::run_models(scene, &data.observations, &counts, 0, &lm, &models)
                 .map_err(|e| e.to_string())?;
             summary.report_files = calibration::figures::write_experiment(dir, &rep)?;
         }
@@ -511,6 +534,49 @@ mod tests {
         let e = offline_config(&args(ModelArg::Fixed, Some(2.0), None)).unwrap_err();
         assert!(e.contains("fixed"), "{e}");
         assert_eq!(ModelChoice::from(ModelArg::default()), ModelChoice::Auto);
+    }
+
+    #[test]
+    fn the_report_shows_the_models_with_their_learned_hyperparameters() {
+        let learned = |v: f64| {
+            Some(Estimate {
+                value: v,
+                ln_sigma: Some(0.1),
+            })
+        };
+        let candidates = vec![
+            CandidateSummary {
+                model: "uncorrelated".into(),
+                scale: learned(0.4),
+                coherence: None,
+                robot_rms_m: None,
+                ln_evidence: 0.0,
+                ln_model_evidence: 0.0,
+            },
+            CandidateSummary {
+                model: "correlated".into(),
+                scale: learned(2.5),
+                coherence: learned(1.2),
+                robot_rms_m: None,
+                ln_evidence: 0.0,
+                ln_model_evidence: 0.0,
+            },
+        ];
+        let m = report_models(&candidates);
+        assert_eq!(m.len(), 3);
+        assert_eq!(m[0].model, WorldPointModel::Fixed);
+        assert_eq!(m[1].scale, 0.4);
+        assert_eq!(m[2].scale, 2.5);
+        assert_eq!(
+            m[2].model,
+            WorldPointModel::Correlated {
+                coherence_length: 1.2
+            }
+        );
+        // A model this run did not fit keeps the kinematic prior.
+        let m = report_models(&candidates[..1]);
+        assert_eq!(m[2].scale, 1.0);
+        assert_eq!(m[2].model, WorldPointModel::correlated());
     }
 }
 
