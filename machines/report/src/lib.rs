@@ -15,6 +15,8 @@
 //!     .unwrap();
 //! ```
 
+pub mod quoted;
+
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};

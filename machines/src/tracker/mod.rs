@@ -423,15 +423,7 @@ pub fn run(args: &TrackArgs) -> Result<TrackSummary, String> {
                 ));
             }
         }
-        let views: Vec<GrayView<'_>> = set
-            .images
-            .iter()
-            .map(|i| GrayView {
-                width: i.width() as usize,
-                height: i.height() as usize,
-                data: i.as_raw(),
-            })
-            .collect();
+        let views = GrayView::all(&set.images);
         let report = tracker
             .track(&views)
             .map_err(|e| format!("frame {}: {e}", set.seq))?;

@@ -34,20 +34,21 @@ fn poses_parse_and_errors_say_why() {
     );
 }
 
-/// A four-frame, three-camera sequence of the box written into `dir`, and
-/// the arguments that track it.
-fn box_sequence(dir: &Path) -> TrackArgs {
+/// A three-camera sequence of the box at `poses` written into `dir`
+/// (`DIR/camC/NAME.png`, frame `f` named `name(f)`), with its camera file
+/// and model, and the arguments that track it from the first pose.
+fn write_sequence(dir: &Path, poses: &[Isometry3<f64>], name: impl Fn(usize) -> String) -> TrackArgs {
     let rig = three_camera_rig();
     let model = test_object();
-    let truth = Isometry3::new(Vector3::new(0.01, 0.0, -0.005), Vector3::new(0.1, 0.2, 0.3));
     let mut renderer = Renderer::new(RenderConfig::default());
     for c in 0..3 {
         std::fs::create_dir_all(dir.join(format!("cam{c}"))).unwrap();
     }
-    for f in 0..4 {
-        let images = renderer.render_all(&rig, &[SceneObject::new(test_mesh(&model), truth)], f);
+    for (f, pose) in poses.iter().enumerate() {
+        let images =
+            renderer.render_all(&rig, &[SceneObject::new(test_mesh(&model), *pose)], f as u64);
         for (c, img) in images.iter().enumerate() {
-            img.save(dir.join(format!("cam{c}/{}.png", 100 + 2 * f)))
+            img.save(dir.join(format!("cam{c}/{}.png", name(f))))
                 .unwrap();
         }
     }
@@ -66,7 +67,7 @@ fn box_sequence(dir: &Path) -> TrackArgs {
         cameras: Some(dir.join("cameras.toml")),
         images: Some(dir.to_path_buf()),
         init: vec![
-            tracking::report::pose_array(&truth)
+            tracking::report::pose_array(&poses[0])
                 .map(|v| v.to_string())
                 .join(" "),
         ],
@@ -80,6 +81,16 @@ fn box_sequence(dir: &Path) -> TrackArgs {
         time: TimeSource::Rate,
         quiet: true,
     }
+}
+
+/// Where the box sits in the sequences.
+fn box_truth() -> Isometry3<f64> {
+    Isometry3::new(Vector3::new(0.01, 0.0, -0.005), Vector3::new(0.1, 0.2, 0.3))
+}
+
+/// Four frames of the box at rest, named by time (100, 102, ...).
+fn box_sequence(dir: &Path) -> TrackArgs {
+    write_sequence(dir, &[box_truth(); 4], |f| format!("{}", 100 + 2 * f))
 }
 
 #[test]
@@ -189,49 +200,17 @@ fn init_takes_negative_numbers_and_help_states_the_convention() {
 #[test]
 fn three_camera_sequence_is_tracked_to_a_tum_file() {
     let dir = scratch("three");
-    let rig = three_camera_rig();
-    let model = test_object();
-    let truth = Isometry3::new(Vector3::new(0.01, 0.0, -0.005), Vector3::new(0.1, 0.2, 0.3));
-    let mut renderer = Renderer::new(RenderConfig::default());
-    for c in 0..3 {
-        std::fs::create_dir_all(dir.join(format!("cam{c}"))).unwrap();
-    }
-    for f in 0..4 {
-        let pose = Isometry3::from_parts(
-            (truth.translation.vector + Vector3::new(0.002 * f as f64, 0.0, 0.0)).into(),
-            truth.rotation,
-        );
-        let images = renderer.render_all(&rig, &[SceneObject::new(test_mesh(&model), pose)], f);
-        for (c, img) in images.iter().enumerate() {
-            img.save(dir.join(format!("cam{c}/frame_{f:03}.png")))
-                .unwrap();
-        }
-    }
-    let file = CameraFile {
-        camera: rig
-            .iter()
-            .enumerate()
-            .map(|(i, v)| CameraEntry::new(format!("cam{i}"), WIDTH, HEIGHT, &v.camera))
-            .collect(),
-    };
-    file.save(dir.join("cameras.toml")).unwrap();
-    std::fs::write(dir.join("box.cao"), BOX_CAO).unwrap();
-    let init = tracking::report::pose_array(&truth);
-    let args = TrackArgs {
-        models: vec![dir.join("box.cao")],
-        cameras: Some(dir.join("cameras.toml")),
-        images: Some(dir.clone()),
-        init: vec![init.map(|v| v.to_string()).join(" ")],
-        out: Some(dir.join("out.tum")),
-        report: Some(dir.join("report.json")),
-        spacing: 0.01,
-        fps: 25.0,
-        camera_states: vec![],
-        experiments: None,
-        overlay: None,
-        time: TimeSource::Rate,
-        quiet: true,
-    };
+    let truth = box_truth();
+    let poses: Vec<Isometry3<f64>> = (0..4)
+        .map(|f| {
+            Isometry3::from_parts(
+                (truth.translation.vector + Vector3::new(0.002 * f as f64, 0.0, 0.0)).into(),
+                truth.rotation,
+            )
+        })
+        .collect();
+    let mut args = write_sequence(&dir, &poses, |f| format!("frame_{f:03}"));
+    args.report = Some(dir.join("report.json"));
     let summary = run(&args).unwrap();
     assert_eq!(summary.frames, 4);
     assert_eq!(summary.cameras, 3);

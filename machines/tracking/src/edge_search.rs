@@ -35,6 +35,20 @@ impl<'a> GrayView<'a> {
         })
     }
 
+    /// A view of a decoded image.
+    pub fn of(image: &'a image::GrayImage) -> Self {
+        Self {
+            width: image.width() as usize,
+            height: image.height() as usize,
+            data: image.as_raw(),
+        }
+    }
+
+    /// Views of a frame set, in the same order.
+    pub fn all(images: &'a [image::GrayImage]) -> Vec<Self> {
+        images.iter().map(Self::of).collect()
+    }
+
     /// Intensity at integer pixel `(i, j)`, `None` outside the image.
     #[inline]
     pub fn get(&self, i: i64, j: i64) -> Option<f64> {
@@ -63,6 +77,11 @@ pub struct SearchConfig {
     pub threshold: f64,
     /// Pixels averaged across the search line (1 or 3) to reduce noise.
     pub profile_width: usize,
+    /// Least `|cos|` of the angle between the image gradient at a peak and
+    /// the model edge's normal: in clutter a nearer edge of another
+    /// orientation is passed over for the one the model predicts. 0: any
+    /// orientation (the thesis).
+    pub min_alignment: f64,
 }
 
 impl Default for SearchConfig {
@@ -71,9 +90,15 @@ impl Default for SearchConfig {
             directions: Directions::Eight,
             threshold: 12.0,
             profile_width: 3,
+            min_alignment: MIN_ALIGNMENT,
         }
     }
 }
+
+/// Default of [`SearchConfig::min_alignment`]: the gradient within about
+/// 37° of the predicted normal (a Sobel direction on an anti-aliased edge is
+/// good to a few degrees; frame-to-frame turns of the object are smaller).
+pub const MIN_ALIGNMENT: f64 = 0.8;
 
 /// The expected edge: where to start, which way is "across", and optionally
 /// the contrast sign seen along `normal` last time.
@@ -150,56 +175,82 @@ pub fn search(image: &GrayView<'_>, probe: &EdgeProbe, config: &SearchConfig) ->
     let half = (config.profile_width.max(1) / 2) as i64;
     let len = (2 * reach + 1) as usize;
     // Long enough for a 40 px window along a diagonal; longer windows are refused.
-    let mut profile = [0.0f64; 128];
+    let mut profile = [f64::NAN; 128];
     if len > profile.len() {
         return None;
     }
-    // Samples outside the image are NaN: no gradient peak can form there.
-    for (k, slot) in profile.iter_mut().take(len).enumerate() {
-        let s = k as i64 - reach;
+    // Sample `s` steps from the start, averaged across the line; NaN
+    // outside the image, where no gradient peak can form.
+    let width = (2 * half + 1) as f64;
+    let sample = |s: i64| -> f64 {
         let mut acc = 0.0;
         for w in -half..=half {
             acc += image
                 .get(ci + s * dx + w * px, cj + s * dy + w * py)
                 .unwrap_or(f64::NAN);
         }
-        *slot = acc / (2 * half + 1) as f64;
-    }
+        acc / width
+    };
+    // The profile is filled outwards as the search needs it: most edges
+    // lie within a pixel or two of the start.
+    let mut filled = 0i64;
     // Central-difference gradient; grad(k) belongs to profile index k + 1.
     let glen = len - 2;
-    let grad = |k: usize| profile[k + 2] - profile[k];
+    let grad = |p: &[f64; 128], k: usize| p[k + 2] - p[k];
     let sign = cos.signum();
-    let is_peak = |k: usize| -> bool {
+    // The 2D gradient at the peak's pixel against the model edge's normal.
+    let aligned = |k: usize| -> bool {
+        if config.min_alignment <= 0.0 {
+            return true;
+        }
+        let s = k as i64 + 1 - reach;
+        sobel(image, ci + s * dx, cj + s * dy).is_some_and(|g| {
+            let norm = g.norm();
+            norm > 0.0 && g.dot(&probe.normal).abs() >= config.min_alignment * norm
+        })
+    };
+    let is_peak = |p: &[f64; 128], k: usize| -> bool {
         if k == 0 || k + 1 >= glen {
             return false;
         }
-        let g = grad(k).abs();
+        let g = grad(p, k).abs();
         if g.is_nan() || g < config.threshold {
             return false;
         }
-        let (before, after) = (grad(k - 1).abs(), grad(k + 1).abs());
+        let (before, after) = (grad(p, k - 1).abs(), grad(p, k + 1).abs());
         if before.is_nan() || after.is_nan() {
             return false;
         }
-        if probe.polarity != 0 && (grad(k) * sign).signum() as i8 != probe.polarity {
+        if probe.polarity != 0 && (grad(p, k) * sign).signum() as i8 != probe.polarity {
             return false;
         }
-        g >= before && g > after
+        g >= before && g > after && aligned(k)
     };
     // Outwards from the start: offsets 0, +1, -1, +2, -2, ...
     let centre = reach as usize - 1; // gradient index of profile index `reach`
     let max_steps = reach - 1;
     for r in 0..=max_steps {
+        // Gradient indices centre ± r read samples up to r + 2 steps out.
+        let need = (r + 2).min(reach);
+        while filled <= need {
+            profile[(reach + filled) as usize] = sample(filled);
+            profile[(reach - filled) as usize] = sample(-filled);
+            filled += 1;
+        }
         for s in if r == 0 { [0, 0] } else { [r, -r] } {
             let k = centre as i64 + s;
             if k < 0 || k as usize >= glen {
                 continue;
             }
             let k = k as usize;
-            if !is_peak(k) {
+            if !is_peak(&profile, k) {
                 continue;
             }
-            let (gm, g0, gp) = (grad(k - 1).abs(), grad(k).abs(), grad(k + 1).abs());
+            let (gm, g0, gp) = (
+                grad(&profile, k - 1).abs(),
+                grad(&profile, k).abs(),
+                grad(&profile, k + 1).abs(),
+            );
             let denom = gm - 2.0 * g0 + gp;
             let frac = if denom.abs() > 1e-12 {
                 (0.5 * (gm - gp) / denom).clamp(-0.5, 0.5)
@@ -215,11 +266,24 @@ pub fn search(image: &GrayView<'_>, probe: &EdgeProbe, config: &SearchConfig) ->
             return Some(EdgeHit {
                 location,
                 distance,
-                contrast: grad(k) * sign,
+                contrast: grad(&profile, k) * sign,
             });
         }
     }
     None
+}
+
+/// Sobel gradient `(∂/∂x, ∂/∂y)` at pixel `(i, j)`; `None` within one
+/// pixel of the border.
+fn sobel(image: &GrayView<'_>, i: i64, j: i64) -> Option<Vector2<f64>> {
+    if i < 1 || j < 1 || i + 1 >= image.width as i64 || j + 1 >= image.height as i64 {
+        return None;
+    }
+    let w = image.width;
+    let at = |di: i64, dj: i64| image.data[(j + dj) as usize * w + (i + di) as usize] as f64;
+    let gx = at(1, -1) + 2.0 * at(1, 0) + at(1, 1) - at(-1, -1) - 2.0 * at(-1, 0) - at(-1, 1);
+    let gy = at(-1, 1) + 2.0 * at(0, 1) + at(1, 1) - at(-1, -1) - 2.0 * at(0, -1) - at(1, -1);
+    Some(Vector2::new(gx, gy))
 }
 
 #[cfg(test)]
@@ -315,6 +379,53 @@ mod tests {
         assert_relative_eq!(hit.location.x, 19.5, epsilon = 0.1);
         probe.radius = 3.0;
         assert!(search(&img, &probe, &SearchConfig::default()).is_none());
+    }
+
+    /// Two rising edges on the search line: a diagonal one 1 px from the
+    /// start, the vertical one the model predicts 5 px away. Polarity
+    /// cannot tell them apart; the gradient's orientation can.
+    #[test]
+    fn an_edge_of_another_orientation_is_passed_over() {
+        let (w, h) = (64usize, 32usize);
+        let mut data = vec![0u8; w * h];
+        for j in 0..h {
+            for i in 0..w {
+                let mut level = 40.0;
+                for sj in 0..4 {
+                    for si in 0..4 {
+                        let x = i as f64 - 0.375 + 0.25 * si as f64;
+                        let y = j as f64 - 0.375 + 0.25 * sj as f64;
+                        // Vertical edge at x = 30; diagonal x + y = 42.
+                        level += (100.0 * (x > 30.0) as u8 as f64
+                            + 60.0 * (x + y > 42.0) as u8 as f64)
+                            / 16.0;
+                    }
+                }
+                data[j * w + i] = level.round() as u8;
+            }
+        }
+        let img = GrayView::new(w, h, &data).unwrap();
+        let probe = EdgeProbe {
+            point: Point2::new(25.0, 16.0),
+            normal: Vector2::new(1.0, 0.0),
+            radius: 10.0,
+            polarity: 1,
+        };
+        let any = SearchConfig {
+            min_alignment: 0.0,
+            ..SearchConfig::default()
+        };
+        let nearest = search(&img, &probe, &any).unwrap();
+        assert_relative_eq!(nearest.location.x, 26.0, epsilon = 0.6);
+        let hit = search(&img, &probe, &SearchConfig::default()).unwrap();
+        assert_relative_eq!(hit.location.x, 30.0, epsilon = 0.2);
+        // The diagonal one is taken when the model predicts its orientation.
+        let diagonal = EdgeProbe {
+            normal: Vector2::new(1.0, 1.0).normalize(),
+            ..probe
+        };
+        let hit = search(&img, &diagonal, &SearchConfig::default()).unwrap();
+        assert!((hit.location.x + hit.location.y - 42.0).abs() < 0.5, "{hit:?}");
     }
 
     #[test]

@@ -16,6 +16,7 @@
 
 use crate::edge_search::GrayView;
 use crate::kalman::ProcessNoise;
+use crate::scenes::Panel;
 use crate::tracker::{RobustStages, Tracker, TrackerConfig};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use vision::render::{CameraView, Distractors, Mesh, RenderConfig, Renderer, SceneObject};
@@ -114,14 +115,7 @@ impl BenchmarkFrame {
 
     /// The rendered images as the tracker reads them, in camera order.
     pub fn views(&self) -> Vec<GrayView<'_>> {
-        self.images
-            .iter()
-            .map(|i| GrayView {
-                width: i.width() as usize,
-                height: i.height() as usize,
-                data: i.as_raw(),
-            })
-            .collect()
+        GrayView::all(&self.images)
     }
 }
 
@@ -149,17 +143,6 @@ pub fn pose_error(est: &Isometry3<f64>, truth: &Isometry3<f64>) -> (f64, f64) {
             .angle()
             .to_degrees(),
     )
-}
-
-fn views(images: &[image::GrayImage]) -> Vec<GrayView<'_>> {
-    images
-        .iter()
-        .map(|i| GrayView {
-            width: i.width() as usize,
-            height: i.height() as usize,
-            data: i.as_raw(),
-        })
-        .collect()
 }
 
 fn cameras_of(rig: &[CameraView]) -> Vec<Camera> {
@@ -211,7 +194,7 @@ pub fn static_accuracy(
             );
             for f in 0..frames {
                 let images = renderer.render_all(&rig, &scene, f as u64);
-                let _ = tracker.track(&views(&images));
+                let _ = tracker.track(&GrayView::all(&images));
             }
             let (t, r) = pose_error(&tracker.objects()[0].pose(), &truth);
             StaticResult {
@@ -270,7 +253,7 @@ pub fn optic_axis_sweep(
             );
             for f in 0..frames {
                 let images = renderer.render_all(&sub, &scene, f as u64);
-                let _ = tracker.track(&views(&images));
+                let _ = tracker.track(&GrayView::all(&images));
             }
             let est = tracker.objects()[0].pose();
             let err = est.translation.vector - truth.translation.vector;
@@ -374,7 +357,7 @@ pub fn convergence_comparison(
         let (t0, r0) = pose_error(&start, &truth);
         let mut tp = vec![(0.0, t0)];
         let mut rp = vec![(0.0, r0)];
-        if let Ok(steps) = tracker.refine(0, &start, &views(&images), iterations) {
+        if let Ok(steps) = tracker.refine(0, &start, &GrayView::all(&images), iterations) {
             for (k, (pose, _)) in steps.iter().enumerate() {
                 let (t, r) = pose_error(pose, &truth);
                 tp.push(((k + 1) as f64, t));
@@ -468,27 +451,20 @@ pub fn dynamic_run(setup: &DynamicSetup) -> Vec<DynamicFrame> {
     let accel = setup.amplitude * (std::f64::consts::TAU * setup.frequency).powi(2);
     let config = TrackerConfig {
         frame_interval: dt,
-        process_noise: ProcessNoise {
-            translation: accel.max(0.125),
-            rotation: 1.4,
-        },
+        process_noise: ProcessNoise::for_acceleration(accel),
         ..TrackerConfig::default()
     };
     let mut tracker = Tracker::new(cameras_of(&rig), config);
     tracker.add_object("box", model, base);
     // An occluder between camera 0 and the object, covering about half of it.
-    let occluder = {
-        let c0 = rig[0].camera.center();
-        let mid = Point3::from(c0.coords * 0.6);
-        let side = rig[0].camera.world_from_camera().rotation * Vector3::x();
-        let pose = Isometry3::from_parts(
-            Translation3::from(mid.coords + side * 0.035),
-            rig[0].camera.world_from_camera().rotation,
-        );
-        let mut o = SceneObject::new(Mesh::cuboid(Vector3::new(0.03, 0.2, 0.01), 0.3), pose);
-        o.cameras = Some(vec![0]);
-        o
-    };
+    let occluder = Panel {
+        camera: 0,
+        distance: 0.4 * rig[0].camera.center().coords.norm(),
+        offset: 0.035,
+        half_extents: Vector3::new(0.03, 0.2, 0.01),
+        albedo: 0.3,
+    }
+    .object(&rig[0].camera);
     (0..setup.frames)
         .map(|k| {
             let t = k as f64 * dt;
@@ -499,7 +475,7 @@ pub fn dynamic_run(setup: &DynamicSetup) -> Vec<DynamicFrame> {
                 scene.push(occluder.clone());
             }
             let images = renderer.render_all(&rig, &scene, k as u64);
-            let report = tracker.track(&views(&images)).ok();
+            let report = tracker.track(&GrayView::all(&images)).ok();
             let (te, re) = pose_error(&tracker.objects()[0].pose(), &truth);
             let (tracked, rejected, camera0_inliers, cycle_us) = report
                 .as_ref()
@@ -595,7 +571,7 @@ pub fn recalibration_run(
             );
             let scene = [SceneObject::new(mesh.clone(), truth)];
             let images = renderer.render_all(&rig, &scene, k as u64);
-            let _ = tracker.track(&views(&images));
+            let _ = tracker.track(&GrayView::all(&images));
             let (te, re) = pose_error(&tracker.objects()[0].pose(), &truth);
             let cam = tracker.cameras()[camera];
             let vertices = &model.points;

@@ -46,6 +46,19 @@ impl Default for ProcessNoise {
     }
 }
 
+impl ProcessNoise {
+    /// The noise for a motion whose accelerations reach `peak` (m/s²): that
+    /// translational acceleration (never less than the thesis's), the
+    /// thesis's angular one.
+    pub fn for_acceleration(peak: f64) -> Self {
+        let thesis = Self::default();
+        Self {
+            translation: peak.max(thesis.translation),
+            ..thesis
+        }
+    }
+}
+
 /// Standard deviations of an absolute pose measurement.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PoseNoise {

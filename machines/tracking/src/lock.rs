@@ -12,6 +12,12 @@
 //!   the axis falls to nothing although most rows are inliers.
 //! - **inlier fraction per camera** (inliers / visible control points) and
 //!   how many cameras **agree** (keep at least a set fraction);
+//! - **agreement between cameras**: per camera, the median distance of its
+//!   edges (those robust collinearity kept) from the fused pose's
+//!   projection. Each camera's edges match the pose the others hold only if
+//!   they see the same object where the calibration says; a camera fed a
+//!   shifted image, a nudged camera or one tracking a distractor stands
+//!   out although its rows may still pass the pose stage;
 //! - the **innovation test**: the normalised innovation squared of the
 //!   iterated pose against the filter's prediction, `zᵀS⁻¹z` (6 DoF, χ²);
 //! - the RMS residual of the inliers after the fit;
@@ -54,6 +60,9 @@ pub struct LockEvidence {
     pub camera_fraction: Vec<Option<f64>>,
     /// Cameras dropped this frame because their inliers collapsed.
     pub dropped_cameras: Vec<usize>,
+    /// Per camera: median distance (pixels) of its collinear edges from the
+    /// fused pose's projection (`None`: too few edges to tell).
+    pub camera_residual_px: Vec<Option<f64>>,
     /// Normalised innovation squared of the pose against the prediction.
     pub nis: f64,
     /// RMS residual of the inliers after the fit, pixels.
@@ -72,6 +81,10 @@ pub struct LockConfig {
     /// A camera keeping at least this fraction of its visible control
     /// points agrees with the pose.
     pub camera_agrees: f64,
+    /// A camera whose [`LockEvidence::camera_residual_px`] exceeds this
+    /// while another camera's does not disagrees with the pose: Degraded,
+    /// pixels.
+    pub camera_disagrees_px: f64,
     /// NIS above this: Lost (χ²₆ at 1 - 1e-6 is 39.3).
     pub nis_lost: f64,
     /// NIS above this: Degraded (χ²₆ at 99 % is 16.8).
@@ -91,6 +104,7 @@ impl Default for LockConfig {
             support_lost: 0.05,
             support_degraded: 0.2,
             camera_agrees: 0.35,
+            camera_disagrees_px: 1.0,
             nis_lost: 39.3,
             nis_degraded: 16.8,
             rms_degraded_px: 1.2,
@@ -113,12 +127,20 @@ pub fn classify(e: &LockEvidence, config: &LockConfig) -> LockState {
         || e.sigma_mm.is_nan()
         || e.sigma_mm > config.sigma_degraded_mm
         || agreeing < seen.len()
-        || !e.dropped_cameras.is_empty();
+        || !e.dropped_cameras.is_empty()
+        || cameras_disagree(&e.camera_residual_px, config.camera_disagrees_px);
     if marginal {
         LockState::Degraded
     } else {
         LockState::Locked
     }
+}
+
+/// Some camera's edges lie further than `limit_px` from the fused pose
+/// while another camera's lie within it.
+pub fn cameras_disagree(residuals: &[Option<f64>], limit_px: f64) -> bool {
+    let known = || residuals.iter().flatten();
+    known().any(|&r| r > limit_px) && known().any(|&r| r <= limit_px)
 }
 
 /// An object's lock state over frames: [`classify`] with hysteresis on the
@@ -219,6 +241,7 @@ mod tests {
             support: 0.8,
             camera_fraction: vec![Some(0.9), Some(0.8), None],
             dropped_cameras: vec![],
+            camera_residual_px: vec![Some(0.3), Some(0.4), None],
             nis: 3.0,
             rms_px: 0.4,
             sigma_mm: 0.2,
@@ -243,6 +266,16 @@ mod tests {
         assert_eq!(with(&|e| e.sigma_mm = 3.0), LockState::Degraded);
         assert_eq!(with(&|e| e.sigma_mm = f64::NAN), LockState::Degraded);
         assert_eq!(with(&|e| e.dropped_cameras = vec![1]), LockState::Degraded);
+        assert_eq!(
+            with(&|e| e.camera_residual_px[1] = Some(2.5)),
+            LockState::Degraded
+        );
+        // Every camera equally far off is not a disagreement (the RMS and
+        // the innovation judge that).
+        assert_eq!(
+            with(&|e| e.camera_residual_px = vec![Some(1.5), Some(1.6), None]),
+            LockState::Locked
+        );
         assert_eq!(
             with(&|e| e.camera_fraction[1] = Some(0.1)),
             LockState::Degraded

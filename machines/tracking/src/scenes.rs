@@ -104,8 +104,9 @@ pub struct Scene {
     /// Textured clutter behind the scene: rectangles per camera (line
     /// segments of the same texture: a third as many).
     pub clutter: usize,
-    /// Cover part of camera 0's view of the peg with a panel crossing it
-    /// between these times (s).
+    /// Cover camera 0's view of the peg with a panel from the first time
+    /// to the second (s), sliding in before and out after
+    /// ([`scene_occluder`]).
     pub occluder: Option<(f64, f64)>,
     /// Cameras used (indices into [`camera_rig`]).
     pub cameras: Vec<usize>,
@@ -159,24 +160,38 @@ impl SceneFrame {
 /// The peg's true pose at time `t` (world from peg).
 pub fn peg_truth(motion: &Motion, t: f64) -> Isometry3<f64> {
     let tilt = UnitQuaternion::from_scaled_axis(Vector3::new(0.05, -0.08, 0.4));
-    let above = Vector3::new(0.0, 0.0, 0.12);
-    let offset = match *motion {
-        Motion::Still => Vector3::zeros(),
+    let centre = match *motion {
+        Motion::Still => Vector3::new(0.0, 0.0, HOVER),
         Motion::Sinusoid {
             amplitude,
             frequency,
-        } => tilt * Vector3::z() * amplitude * (std::f64::consts::TAU * frequency * t).sin(),
-        Motion::Reach { duration } => {
-            // Minimum jerk from -0.12 to +0.12 m across the block, dipping
-            // to 15 mm above its top in the middle.
-            let s = (t / duration).clamp(0.0, 1.0);
-            let p = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-            let x = -0.12 + 0.24 * p;
-            let dip = -0.055 * (std::f64::consts::PI * p).sin();
-            Vector3::new(x, 0.3 * x, dip)
+        } => {
+            Vector3::new(0.0, 0.0, HOVER)
+                + tilt * Vector3::z() * amplitude * (std::f64::consts::TAU * frequency * t).sin()
         }
+        Motion::Reach { duration } => reach_centre(t / duration),
     };
-    Isometry3::from_parts(Translation3::from(above + offset), tilt)
+    Isometry3::from_parts(Translation3::from(centre), tilt)
+}
+
+/// Height of the peg's centre over the block's top when it hovers, m.
+const HOVER: f64 = 0.12;
+
+/// Half the reach's travel along world x, m: from beside the block on one
+/// side to beside it on the other.
+const REACH_HALF: f64 = 0.13;
+
+/// The peg's centre at fraction `s` of the reach: a minimum-jerk profile
+/// from `x = −0.13` m to `+0.13` m (y following at 0.3 x), starting and
+/// ending beside the block with its lower end 20 mm below the block's top,
+/// lifted over the block in between (lower end 15 mm above the top in the
+/// middle, 5 mm as it crosses the block's edges): in every view the peg's
+/// edges run in front of, beside and along the block's.
+pub fn reach_centre(s: f64) -> Vector3<f64> {
+    let s = s.clamp(0.0, 1.0);
+    let p = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+    let x = REACH_HALF * (2.0 * p - 1.0);
+    Vector3::new(x, 0.3 * x, 0.03 + 0.035 * (std::f64::consts::PI * p).sin())
 }
 
 /// The tracker configuration for a scene: the frame interval and a process
@@ -188,14 +203,12 @@ pub fn tracker_config(scene: &Scene) -> TrackerConfig {
             amplitude,
             frequency,
         } => amplitude * (std::f64::consts::TAU * frequency).powi(2),
-        Motion::Reach { duration } => 5.8 * 0.24 / (duration * duration),
+        // Peak acceleration of a minimum-jerk move: 5.77 D / T².
+        Motion::Reach { duration } => 5.8 * 2.0 * REACH_HALF / (duration * duration),
     };
     TrackerConfig {
         frame_interval: 1.0 / scene.fps,
-        process_noise: ProcessNoise {
-            translation: accel.max(0.125),
-            rotation: 1.4,
-        },
+        process_noise: ProcessNoise::for_acceleration(accel),
         ..TrackerConfig::default()
     }
 }
@@ -265,10 +278,10 @@ impl SceneRun {
                 block_pose(),
             ));
         }
-        if let Some((t0, t1)) = self.scene.occluder
+        if let Some(cover) = self.scene.occluder
             && let Some(view) = self.rig.first()
         {
-            objects.push(occluder(&view.camera, (t - t0) / (t1 - t0)));
+            objects.push(scene_occluder(&view.camera, cover, t));
         }
         self.renderer.render_all(&self.rig, &objects, k as u64)
     }
@@ -276,15 +289,7 @@ impl SceneRun {
     /// Render and track frame `k`; the report and the frame's errors.
     pub fn step(&mut self, k: usize) -> (Option<FrameReport>, SceneFrame) {
         let images = self.render(k);
-        let views: Vec<GrayView<'_>> = images
-            .iter()
-            .map(|i| GrayView {
-                width: i.width() as usize,
-                height: i.height() as usize,
-                data: i.as_raw(),
-            })
-            .collect();
-        let report = self.tracker.track(&views).ok();
+        let report = self.tracker.track(&GrayView::all(&images)).ok();
         (report, self.errors(k))
     }
 
@@ -315,27 +320,64 @@ impl SceneRun {
     }
 }
 
-/// A dark panel between camera `camera` and the scene, sliding across its
-/// view as `s` goes from 0 to 1 (outside that range it is out of view).
-fn occluder(camera: &Camera, s: f64) -> SceneObject {
-    let from = camera.world_from_camera();
-    let centre = camera.center().coords;
-    let forward = from.rotation * Vector3::z();
-    let side = from.rotation * Vector3::x();
-    // 0.5 m from the camera the panel (40 mm wide) hides about 110 px; it
-    // crosses from 160 mm left of the view's centre line to 160 mm right.
-    let x = if (0.0..=1.0).contains(&s) {
-        -0.16 + 0.32 * s
-    } else {
+/// A dark panel held square in front of one camera, drawn in that camera
+/// only: `distance` from its centre along the optic axis, `offset` to the
+/// side (along the camera's x axis).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Panel {
+    /// The camera it hides part of the view of (index in the rendered rig).
+    pub camera: usize,
+    /// Distance from the camera centre, m.
+    pub distance: f64,
+    /// Offset along the camera's x axis, m.
+    pub offset: f64,
+    /// Half extents (camera x, y, z), m.
+    pub half_extents: Vector3<f64>,
+    /// Albedo.
+    pub albedo: f32,
+}
+
+impl Panel {
+    /// The panel as a scene object in front of `camera`.
+    pub fn object(&self, camera: &Camera) -> SceneObject {
+        let from = camera.world_from_camera();
+        let centre = camera.center().coords
+            + from.rotation * Vector3::new(self.offset, 0.0, self.distance);
+        let pose = Isometry3::from_parts(Translation3::from(centre), from.rotation);
+        let mut o = SceneObject::new(Mesh::cuboid(self.half_extents, self.albedo), pose);
+        o.cameras = Some(vec![self.camera]);
+        o
+    }
+}
+
+/// Seconds the scene's occluder takes to slide in front of the peg (and
+/// out again).
+pub const OCCLUDER_SLIDE_S: f64 = 0.2;
+
+/// The scene's occluder at time `t` when it covers the peg in camera 0
+/// from `t0` to `t1` s: a panel 60 mm wide, 0.5 m from the camera (it
+/// hides about 170 px across, the peg and most of the block), sliding in
+/// from the left over [`OCCLUDER_SLIDE_S`] before `t0` and out to the right
+/// after `t1`; out of view otherwise.
+pub fn scene_occluder(camera: &Camera, (t0, t1): (f64, f64), t: f64) -> SceneObject {
+    let reach = 0.2;
+    let offset = if t < t0 - OCCLUDER_SLIDE_S || t > t1 + OCCLUDER_SLIDE_S {
         10.0
+    } else if t < t0 {
+        -reach * (t0 - t) / OCCLUDER_SLIDE_S
+    } else if t > t1 {
+        reach * (t - t1) / OCCLUDER_SLIDE_S
+    } else {
+        0.0
     };
-    let pose = Isometry3::from_parts(
-        Translation3::from(centre + forward * 0.5 + side * x),
-        from.rotation,
-    );
-    let mut o = SceneObject::new(Mesh::cuboid(Vector3::new(0.02, 0.3, 0.005), 0.25), pose);
-    o.cameras = Some(vec![0]);
-    o
+    Panel {
+        camera: 0,
+        distance: 0.5,
+        offset,
+        half_extents: Vector3::new(0.03, 0.3, 0.005),
+        albedo: 0.25,
+    }
+    .object(camera)
 }
 
 /// Run a whole scene.
@@ -374,6 +416,161 @@ pub fn summarise(frames: &[SceneFrame]) -> Summary {
             .filter(|f| f.claims_locked_while_off(5.0))
             .count(),
     }
+}
+
+/// Which tracker runs a [`Case`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stages {
+    /// [`TrackerConfig::default`]: every stage of issue 15.
+    Full,
+    /// [`TrackerConfig::thesis`]: the thesis's stages alone.
+    Thesis,
+}
+
+/// One scene of the issue with the tracker that runs it: the tests check
+/// each, `examples/scene_table.rs` prints them as the tracking README's
+/// table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Case {
+    /// Short name (a test looks its case up by it).
+    pub name: &'static str,
+    /// What the README's table calls it.
+    pub label: &'static str,
+    /// The scene.
+    pub scene: Scene,
+    /// The tracker.
+    pub stages: Stages,
+}
+
+impl Case {
+    /// The tracker configuration: the scene's frame interval and process
+    /// noise with the case's stages.
+    pub fn config(&self) -> TrackerConfig {
+        let base = tracker_config(&self.scene);
+        match self.stages {
+            Stages::Full => base,
+            Stages::Thesis => TrackerConfig {
+                frame_interval: base.frame_interval,
+                process_noise: base.process_noise,
+                ..TrackerConfig::thesis()
+            },
+        }
+    }
+
+    /// Render and track the whole case.
+    pub fn run(&self) -> Vec<SceneFrame> {
+        run_with(&self.scene, self.config())
+    }
+
+    /// The case's row of the README table.
+    pub fn row(&self, s: &Summary) -> String {
+        format!(
+            "| {} | {:.3} mm | {:.3} mm | {:.0} % | {} |",
+            self.label,
+            s.mean_mm,
+            s.max_mm,
+            100.0 * s.within_2mm,
+            s.false_locks
+        )
+    }
+}
+
+/// Header of the README table of [`cases`].
+pub const TABLE_HEADER: &str = "| scene | mean | max | within 2 mm | Locked while > 5 mm off |\n|---|---|---|---|---|\n";
+
+/// The 2.5 Hz, 20 mm sinusoid along the peg's axis.
+const FAST: Motion = Motion::Sinusoid {
+    amplitude: 0.02,
+    frequency: 2.5,
+};
+
+/// A 1 Hz, 20 mm sinusoid along the peg's axis.
+const SLOW: Motion = Motion::Sinusoid {
+    amplitude: 0.02,
+    frequency: 1.0,
+};
+
+/// The reach: across the block in one second, peak speed 0.49 m/s.
+const REACH: Motion = Motion::Reach { duration: 1.0 };
+
+/// The scenes of issue 15, then the ones the thesis's stages lose.
+pub fn cases() -> Vec<Case> {
+    let full = |name, label, scene| Case {
+        name,
+        label,
+        scene,
+        stages: Stages::Full,
+    };
+    let thesis = |name, label, scene| Case {
+        name,
+        label,
+        scene,
+        stages: Stages::Thesis,
+    };
+    let sinusoid = Scene {
+        frames: 25,
+        motion: FAST,
+        ..Scene::default()
+    };
+    let reach = Scene {
+        frames: 30,
+        motion: REACH,
+        ..Scene::default()
+    };
+    let clutter = Scene {
+        frames: 20,
+        motion: SLOW,
+        clutter: 120,
+        ..Scene::default()
+    };
+    let occluder = Scene {
+        frames: 40,
+        motion: SLOW,
+        occluder: Some((0.3, 1.3)),
+        ..Scene::default()
+    };
+    vec![
+        full(
+            "sinusoid",
+            "2.5 Hz, 20 mm sinusoid along the peg's axis",
+            sinusoid.clone(),
+        ),
+        full(
+            "reach",
+            "reach carrying the peg across the block in 1 s",
+            reach.clone(),
+        ),
+        full(
+            "clutter",
+            "textured clutter (120 rectangles, 40 segments per camera), 1 Hz",
+            clutter,
+        ),
+        full(
+            "occluder",
+            "occluder covering the peg in camera 0 for 1 s, 1 Hz",
+            occluder.clone(),
+        ),
+        thesis(
+            "thesis sinusoid",
+            "the 2.5 Hz sinusoid, thesis's stages alone",
+            sinusoid,
+        ),
+        thesis(
+            "thesis reach",
+            "the reach, thesis's stages alone",
+            reach,
+        ),
+        thesis(
+            "thesis occluder",
+            "the occluder, thesis's stages alone",
+            occluder,
+        ),
+    ]
+}
+
+/// The case called `name` in [`cases`].
+pub fn case(name: &str) -> Option<Case> {
+    cases().into_iter().find(|c| c.name == name)
 }
 
 /// Settings of [`lock_sweeps`].
@@ -494,14 +691,7 @@ impl BenchmarkScene {
 
     /// The images as the tracker reads them.
     pub fn views(&self) -> Vec<GrayView<'_>> {
-        self.images
-            .iter()
-            .map(|i| GrayView {
-                width: i.width() as usize,
-                height: i.height() as usize,
-                data: i.as_raw(),
-            })
-            .collect()
+        GrayView::all(&self.images)
     }
 }
 

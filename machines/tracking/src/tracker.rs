@@ -185,15 +185,21 @@ impl Default for TrackerConfig {
 impl TrackerConfig {
     /// The tracker as the thesis has it, without the stages added for
     /// issue 15: one control point at least per edge, plain least-squares
-    /// steps, no camera dropped, no hypothesis search (the lock state is
+    /// steps, no camera dropped, no hypothesis search, edges of any
+    /// orientation (the lock state is
     /// still computed). For comparisons.
     pub fn thesis() -> Self {
+        let default = Self::default();
         Self {
             min_per_edge: 1,
+            search: SearchConfig {
+                min_alignment: 0.0,
+                ..default.search
+            },
             prior_scale: None,
             camera_collapse: 0.0,
             reacquire_steps: 0,
-            ..Self::default()
+            ..default
         }
     }
 }
@@ -332,6 +338,9 @@ struct Outcome {
     camera_used: Vec<usize>,
     /// Cameras dropped because their inliers collapsed.
     dropped: Vec<usize>,
+    /// Per camera: median distance of its collinear edges from the new
+    /// pose's projection, pixels.
+    camera_residual_px: Vec<Option<f64>>,
 }
 
 /// How far to search from each control point.
@@ -837,6 +846,7 @@ impl Tracker {
                 .map(|(&v, &u)| (v > 0).then(|| u as f64 / v as f64))
                 .collect(),
             dropped_cameras: out.dropped.clone(),
+            camera_residual_px: out.camera_residual_px.clone(),
             nis,
             rms_px: out.report.rms_after_px,
             sigma_mm: translation_sigma(
@@ -1181,12 +1191,20 @@ impl Tracker {
                 camera_visible,
                 camera_used,
                 dropped,
+                camera_residual_px: vec![None; self.cameras.len()],
             };
         };
         report.rms_after_px = rms(used.iter().map(|r| r.residual(&ds)));
         report.correction_m = ds.fixed_rows::<3>(0).norm();
         report.correction_rad = ds.fixed_rows::<3>(3).norm();
         let new_pose = apply_pose_increment(pose, &Vector6::from(ds));
+        let camera_residual_px = camera_medians(
+            self.cameras.len(),
+            candidates
+                .iter()
+                .zip(&rows)
+                .map(|(&i, row)| (meas[i].camera, row.residual(&ds).abs())),
+        );
         Outcome {
             pose: Some(new_pose),
             report,
@@ -1198,8 +1216,35 @@ impl Tracker {
             camera_visible,
             camera_used,
             dropped,
+            camera_residual_px,
         }
     }
+}
+
+/// Fewest edges a camera needs for its median residual to count.
+const MIN_EDGES_FOR_AGREEMENT: usize = 6;
+
+/// Per camera, the median of the `(camera, value)` pairs' values (`None`
+/// with fewer than [`MIN_EDGES_FOR_AGREEMENT`]).
+fn camera_medians(
+    cameras: usize,
+    values: impl Iterator<Item = (usize, f64)>,
+) -> Vec<Option<f64>> {
+    let mut per: Vec<Vec<f64>> = vec![Vec::new(); cameras];
+    for (c, v) in values {
+        if let Some(p) = per.get_mut(c) {
+            p.push(v);
+        }
+    }
+    per.into_iter()
+        .map(|mut v| {
+            if v.len() < MIN_EDGES_FOR_AGREEMENT {
+                return None;
+            }
+            let mid = v.len() / 2;
+            Some(*v.select_nth_unstable_by(mid, f64::total_cmp).1)
+        })
+        .collect()
 }
 
 /// The pose increment `δs` taking `from` to `to` (the inverse of

@@ -1,11 +1,27 @@
 //! Issue 15: the peg and the hole block rendered by three 768 × 576 cameras
 //! (fx = 1400 px, about 1.5 m away), the peg moving. Every frame within
-//! 5 mm, the mean under 2 mm, and never Locked while more than 5 mm off.
+//! 5 mm, the mean under 2 mm, and never Locked while more than 5 mm off;
+//! the thesis's stages alone lose the same scenes. Each case's row of the
+//! README's table must be what the case prints (renew the table with
+//! `cargo run -p tracking --profile test --example scene_table -- --update-doc`).
 
+use report::quoted::{Tolerance, block, compare};
+use tracking::edge_search::GrayView;
 use tracking::lock::LockState;
-use tracking::scenes::{Motion, Scene, SceneFrame, SceneRun, run, summarise};
+use tracking::scenes::{
+    Scene, SceneFrame, SceneRun, Summary, TABLE_HEADER, case, cases, run, summarise,
+};
 
-fn check(label: &str, frames: &[SceneFrame]) {
+const README: &str = include_str!("../README.md");
+
+/// The README's figures are printed with three decimals; a change of the
+/// code or the platform that moves them further must renew the table.
+const TOLERANCE: Tolerance = Tolerance {
+    absolute: 0.002,
+    relative: 0.02,
+};
+
+fn print(label: &str, frames: &[SceneFrame]) -> Summary {
     for (k, f) in frames.iter().enumerate() {
         eprintln!(
             "  {label} {k:2}: peg {:6.3} mm (axis {:+7.3}) {:5.2} deg {:?}, block {:6.3} mm {:?}",
@@ -20,9 +36,55 @@ fn check(label: &str, frames: &[SceneFrame]) {
         100.0 * s.within_2mm,
         s.false_locks
     );
-    assert!(s.max_mm < 5.0, "{label}: max {:.2} mm", s.max_mm);
-    assert!(s.mean_mm < 2.0, "{label}: mean {:.2} mm", s.mean_mm);
-    assert_eq!(s.false_locks, 0, "{label}: Locked while > 5 mm off");
+    s
+}
+
+/// Run the case `name`, check its README row, return its summary.
+fn run_case(name: &str) -> Summary {
+    let c = case(name).expect("a case of that name");
+    let s = print(name, &c.run());
+    let quoted = block(README, "scenes").expect("README.md marks the `scenes` table");
+    let prefix = format!("| {} |", c.label);
+    let line = quoted
+        .lines()
+        .find(|l| l.starts_with(&prefix))
+        .unwrap_or_else(|| panic!("README's table has no row `{prefix}`"));
+    if let Err(e) = compare(line, &c.row(&s), TOLERANCE) {
+        panic!(
+            "README's row of `{name}` is stale; run `cargo run -p tracking --profile test \
+             --example scene_table -- --update-doc`\n{e}"
+        );
+    }
+    s
+}
+
+/// The issue's requirement on a scene.
+fn kept(name: &str) {
+    let s = run_case(name);
+    assert!(s.max_mm < 5.0, "{name}: max {:.2} mm", s.max_mm);
+    assert!(s.mean_mm < 2.0, "{name}: mean {:.2} mm", s.mean_mm);
+    assert_eq!(s.false_locks, 0, "{name}: Locked while > 5 mm off");
+}
+
+/// The failure of issue 15 reproduced: more than 5 mm off (the lock state
+/// still never claims Locked there).
+fn lost(name: &str) {
+    let s = run_case(name);
+    assert!(s.max_mm > 5.0, "{name}: the thesis's stages kept it: {s:?}");
+    assert_eq!(s.false_locks, 0, "{name}: Locked while > 5 mm off");
+}
+
+#[test]
+fn the_readme_table_lists_every_case_in_order() {
+    let quoted = block(README, "scenes").expect("README.md marks the `scenes` table");
+    let labels: Vec<String> = quoted
+        .lines()
+        .skip(TABLE_HEADER.lines().count())
+        .map(|l| l.split(" | ").next().unwrap_or("").trim_start_matches("| ").to_string())
+        .collect();
+    let expected: Vec<String> = cases().iter().map(|c| c.label.to_string()).collect();
+    assert_eq!(labels, expected);
+    assert!(quoted.starts_with(TABLE_HEADER));
 }
 
 #[test]
@@ -31,60 +93,44 @@ fn still_scene_is_locked() {
         frames: 6,
         ..Scene::default()
     });
-    check("still", &frames);
+    let s = print("still", &frames);
     assert_eq!(frames.last().unwrap().peg_lock, LockState::Locked);
-    assert!(frames.iter().all(|f| f.worst_mm < 0.5));
+    assert!(s.max_mm < 0.5);
 }
 
 #[test]
 fn sinusoid_along_the_peg_axis_at_2_5_hz() {
-    let frames = run(&Scene {
-        frames: 25,
-        motion: Motion::Sinusoid {
-            amplitude: 0.02,
-            frequency: 2.5,
-        },
-        ..Scene::default()
-    });
-    check("sinusoid 2.5 Hz", &frames);
+    kept("sinusoid");
 }
 
 #[test]
 fn reach_across_the_hole_block() {
-    let frames = run(&Scene {
-        frames: 30,
-        motion: Motion::Reach { duration: 1.2 },
-        ..Scene::default()
-    });
-    check("reach", &frames);
+    kept("reach");
 }
 
 #[test]
 fn textured_cluttered_background() {
-    let frames = run(&Scene {
-        frames: 20,
-        motion: Motion::Sinusoid {
-            amplitude: 0.02,
-            frequency: 1.0,
-        },
-        clutter: 120,
-        ..Scene::default()
-    });
-    check("clutter", &frames);
+    kept("clutter");
 }
 
 #[test]
-fn occluder_crosses_one_camera_for_a_second() {
-    let frames = run(&Scene {
-        frames: 30,
-        motion: Motion::Sinusoid {
-            amplitude: 0.02,
-            frequency: 1.0,
-        },
-        occluder: Some((0.05, 1.05)),
-        ..Scene::default()
-    });
-    check("occluder", &frames);
+fn occluder_covers_one_camera_for_a_second() {
+    kept("occluder");
+}
+
+#[test]
+fn thesis_stages_alone_lose_the_peg_in_the_sinusoid() {
+    lost("thesis sinusoid");
+}
+
+#[test]
+fn thesis_stages_alone_lose_the_peg_in_the_reach() {
+    lost("thesis reach");
+}
+
+#[test]
+fn thesis_stages_alone_lose_the_peg_behind_the_occluder() {
+    lost("thesis occluder");
 }
 
 /// A pose planted 20 mm along the peg's axis (the direction only the end
@@ -135,31 +181,67 @@ fn planted_error_along_the_weak_axis_is_lost_then_reacquired() {
     assert!(r.errors(scene.frames - 1).peg_mm < 1.0);
 }
 
-/// The failure of issue 15 reproduced on the same scene: with the thesis's
-/// stages alone (plain least-squares steps, one control point per short
-/// edge, no camera check, no hypothesis search) the 2.5 Hz sinusoid along
-/// the peg's axis throws the pose more than 5 mm off; the lock state still
-/// never claims Locked there.
-#[test]
-fn thesis_stages_alone_lose_the_peg_in_the_sinusoid() {
-    use tracking::scenes::{run_with, tracker_config};
-    use tracking::tracker::TrackerConfig;
-    let scene = Scene {
-        frames: 25,
-        motion: Motion::Sinusoid {
-            amplitude: 0.02,
-            frequency: 2.5,
-        },
-        ..Scene::default()
-    };
-    let base = tracker_config(&scene);
-    let thesis = TrackerConfig {
-        frame_interval: base.frame_interval,
-        process_noise: base.process_noise,
-        ..TrackerConfig::thesis()
-    };
-    let s = summarise(&run_with(&scene, thesis));
-    eprintln!("thesis stages alone: {s:?}");
-    assert!(s.max_mm > 5.0, "{s:?}");
-    assert_eq!(s.false_locks, 0);
+/// `image` moved by `dx` pixels to the right (the vacated columns repeat
+/// the border).
+fn shifted(image: &image::GrayImage, dx: u32) -> image::GrayImage {
+    image::GrayImage::from_fn(image.width(), image.height(), |x, y| {
+        *image.get_pixel(x.saturating_sub(dx), y)
+    })
 }
+
+/// Camera 1 fed an image shifted by a few pixels (as if it had been
+/// nudged): its edges no longer agree with the pose the other two hold, and
+/// the lock state says Degraded, never Locked, naming camera 1. Without the
+/// agreement check the same frames are called Locked.
+#[test]
+fn a_camera_fed_a_shifted_image_degrades_the_lock() {
+    let states = |check: bool| {
+        let scene = Scene {
+            frames: 10,
+            ..Scene::default()
+        };
+        let mut config = tracking::scenes::tracker_config(&scene);
+        if !check {
+            config.lock.camera_disagrees_px = f64::INFINITY;
+        }
+        let mut r = SceneRun::with_config(&scene, config);
+        let mut out = Vec::new();
+        for k in 0..scene.frames {
+            let mut images = r.render(k);
+            if k >= 4 {
+                images[1] = shifted(&images[1], SHIFT_PX);
+            }
+            let report = r.tracker.track(&GrayView::all(&images)).expect("cycle");
+            let o = &report.objects[0];
+            eprintln!(
+                "check {check} frame {k}: {:?} residuals {:?} fractions {:?} dropped {:?}",
+                o.lock,
+                o.evidence.camera_residual_px,
+                o.evidence.camera_fraction,
+                o.evidence.dropped_cameras
+            );
+            out.push((o.lock, o.evidence.camera_residual_px.clone()));
+        }
+        out
+    };
+    let with = states(true);
+    assert!(with[..4].iter().all(|(s, _)| *s == LockState::Locked));
+    for (s, residuals) in &with[4..] {
+        assert_ne!(*s, LockState::Locked);
+        let worst = residuals
+            .iter()
+            .enumerate()
+            .filter_map(|(c, r)| r.map(|r| (c, r)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(c, _)| c);
+        assert_eq!(worst, Some(1), "{residuals:?}");
+    }
+    let without = states(false);
+    assert!(
+        without[4..].iter().any(|(s, _)| *s == LockState::Locked),
+        "the other checks alone already catch the shift: pick a smaller one"
+    );
+}
+
+/// Pixels camera 1's image is shifted by.
+const SHIFT_PX: u32 = 2;
