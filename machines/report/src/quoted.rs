@@ -206,7 +206,10 @@ mod tests {
         // An empty block stays replaceable.
         let empty = replace(DOC, "t", "").unwrap();
         assert_eq!(block(&empty, "t"), Some(""));
-        assert_eq!(block(&replace(&empty, "t", "x\n").unwrap(), "t"), Some("x\n"));
+        assert_eq!(
+            block(&replace(&empty, "t", "x\n").unwrap(), "t"),
+            Some("x\n")
+        );
     }
 
     #[test]
@@ -234,7 +237,10 @@ mod tests {
     #[test]
     fn words_with_digits_are_words() {
         assert_eq!(split("cam0 5_4 2D x"), (vec!["cam0 5_4 2D x"], vec![]));
-        assert_eq!(split("-1.5 mm, 3 Hz"), (vec!["", " mm, ", " Hz"], vec![-1.5, 3.0]));
+        assert_eq!(
+            split("-1.5 mm, 3 Hz"),
+            (vec!["", " mm, ", " Hz"], vec![-1.5, 3.0])
+        );
         assert_eq!(split("1.2.3"), (vec!["", ".3"], vec![1.2]));
     }
 }

@@ -425,7 +425,10 @@ mod tests {
             ..probe
         };
         let hit = search(&img, &diagonal, &SearchConfig::default()).unwrap();
-        assert!((hit.location.x + hit.location.y - 42.0).abs() < 0.5, "{hit:?}");
+        assert!(
+            (hit.location.x + hit.location.y - 42.0).abs() < 0.5,
+            "{hit:?}"
+        );
     }
 
     #[test]

@@ -13,8 +13,9 @@
 //! - **inlier fraction per camera** (inliers / visible control points) and
 //!   how many cameras **agree** (keep at least a set fraction);
 //! - **agreement between cameras**: per camera, the median distance of its
-//!   edges (those robust collinearity kept) from the fused pose's
-//!   projection. Each camera's edges match the pose the others hold only if
+//!   edges (those robust collinearity kept) from the projection of the pose
+//!   fitted to the other cameras' inliers; one camera far above the others (over a floor and a
+//!   ratio) disagrees. Each camera's edges match the pose the others hold only if
 //!   they see the same object where the calibration says; a camera fed a
 //!   shifted image, a nudged camera or one tracking a distractor stands
 //!   out although its rows may still pass the pose stage;
@@ -61,7 +62,8 @@ pub struct LockEvidence {
     /// Cameras dropped this frame because their inliers collapsed.
     pub dropped_cameras: Vec<usize>,
     /// Per camera: median distance (pixels) of its collinear edges from the
-    /// fused pose's projection (`None`: too few edges to tell).
+    /// projection of the pose the other cameras' inliers give (`None`: too
+    /// few edges to tell, or a single camera).
     pub camera_residual_px: Vec<Option<f64>>,
     /// Normalised innovation squared of the pose against the prediction.
     pub nis: f64,
@@ -82,9 +84,11 @@ pub struct LockConfig {
     /// points agrees with the pose.
     pub camera_agrees: f64,
     /// A camera whose [`LockEvidence::camera_residual_px`] exceeds this
-    /// while another camera's does not disagrees with the pose: Degraded,
-    /// pixels.
+    /// (pixels) and [`LockConfig::camera_disagrees_ratio`] times every other
+    /// camera's disagrees with the pose: Degraded.
     pub camera_disagrees_px: f64,
+    /// See [`LockConfig::camera_disagrees_px`].
+    pub camera_disagrees_ratio: f64,
     /// NIS above this: Lost (χ²₆ at 1 - 1e-6 is 39.3).
     pub nis_lost: f64,
     /// NIS above this: Degraded (χ²₆ at 99 % is 16.8).
@@ -104,7 +108,8 @@ impl Default for LockConfig {
             support_lost: 0.05,
             support_degraded: 0.2,
             camera_agrees: 0.35,
-            camera_disagrees_px: 1.0,
+            camera_disagrees_px: 0.35,
+            camera_disagrees_ratio: 1.5,
             nis_lost: 39.3,
             nis_degraded: 16.8,
             rms_degraded_px: 1.2,
@@ -128,7 +133,11 @@ pub fn classify(e: &LockEvidence, config: &LockConfig) -> LockState {
         || e.sigma_mm > config.sigma_degraded_mm
         || agreeing < seen.len()
         || !e.dropped_cameras.is_empty()
-        || cameras_disagree(&e.camera_residual_px, config.camera_disagrees_px);
+        || cameras_disagree(
+            &e.camera_residual_px,
+            config.camera_disagrees_px,
+            config.camera_disagrees_ratio,
+        );
     if marginal {
         LockState::Degraded
     } else {
@@ -136,11 +145,21 @@ pub fn classify(e: &LockEvidence, config: &LockConfig) -> LockState {
     }
 }
 
-/// Some camera's edges lie further than `limit_px` from the fused pose
-/// while another camera's lie within it.
-pub fn cameras_disagree(residuals: &[Option<f64>], limit_px: f64) -> bool {
-    let known = || residuals.iter().flatten();
-    known().any(|&r| r > limit_px) && known().any(|&r| r <= limit_px)
+/// Some camera's edges lie further than `floor_px` from the pose the others give and
+/// further than `ratio` times every other camera's (of which there is at
+/// least one): the pixel noise of every camera is alike, so one camera far
+/// above the others sees the object elsewhere.
+pub fn cameras_disagree(residuals: &[Option<f64>], floor_px: f64, ratio: f64) -> bool {
+    let known: Vec<f64> = residuals.iter().flatten().copied().collect();
+    known.iter().enumerate().any(|(c, &r)| {
+        let others = known
+            .iter()
+            .enumerate()
+            .filter(|&(k, _)| k != c)
+            .map(|(_, &o)| o)
+            .fold(f64::NEG_INFINITY, f64::max);
+        others.is_finite() && r > floor_px && r > ratio * others
+    })
 }
 
 /// An object's lock state over frames: [`classify`] with hysteresis on the
@@ -241,7 +260,7 @@ mod tests {
             support: 0.8,
             camera_fraction: vec![Some(0.9), Some(0.8), None],
             dropped_cameras: vec![],
-            camera_residual_px: vec![Some(0.3), Some(0.4), None],
+            camera_residual_px: vec![Some(0.3), Some(0.25), None],
             nis: 3.0,
             rms_px: 0.4,
             sigma_mm: 0.2,
@@ -267,8 +286,18 @@ mod tests {
         assert_eq!(with(&|e| e.sigma_mm = f64::NAN), LockState::Degraded);
         assert_eq!(with(&|e| e.dropped_cameras = vec![1]), LockState::Degraded);
         assert_eq!(
-            with(&|e| e.camera_residual_px[1] = Some(2.5)),
+            with(&|e| e.camera_residual_px[1] = Some(1.2)),
             LockState::Degraded
+        );
+        // Above the floor but like the others: agreement.
+        assert_eq!(
+            with(&|e| e.camera_residual_px[1] = Some(0.4)),
+            LockState::Locked
+        );
+        // One camera alone cannot disagree.
+        assert_eq!(
+            with(&|e| e.camera_residual_px = vec![Some(2.0), None, None]),
+            LockState::Locked
         );
         // Every camera equally far off is not a disagreement (the RMS and
         // the innovation judge that).

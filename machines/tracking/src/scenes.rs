@@ -183,15 +183,15 @@ const REACH_HALF: f64 = 0.13;
 
 /// The peg's centre at fraction `s` of the reach: a minimum-jerk profile
 /// from `x = −0.13` m to `+0.13` m (y following at 0.3 x), starting and
-/// ending beside the block with its lower end 20 mm below the block's top,
-/// lifted over the block in between (lower end 15 mm above the top in the
-/// middle, 5 mm as it crosses the block's edges): in every view the peg's
-/// edges run in front of, beside and along the block's.
+/// ending beside the block with its lower end 38 mm below the block's top,
+/// lifted over the block in between (lower end 17 mm above the top in the
+/// middle, about 3 mm as it crosses the block's edges): in every view the
+/// peg's edges run in front of, beside and along the block's.
 pub fn reach_centre(s: f64) -> Vector3<f64> {
     let s = s.clamp(0.0, 1.0);
     let p = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
     let x = REACH_HALF * (2.0 * p - 1.0);
-    Vector3::new(x, 0.3 * x, 0.03 + 0.035 * (std::f64::consts::PI * p).sin())
+    Vector3::new(x, 0.3 * x, 0.012 + 0.055 * (std::f64::consts::PI * p).sin())
 }
 
 /// The tracker configuration for a scene: the frame interval and a process
@@ -341,8 +341,8 @@ impl Panel {
     /// The panel as a scene object in front of `camera`.
     pub fn object(&self, camera: &Camera) -> SceneObject {
         let from = camera.world_from_camera();
-        let centre = camera.center().coords
-            + from.rotation * Vector3::new(self.offset, 0.0, self.distance);
+        let centre =
+            camera.center().coords + from.rotation * Vector3::new(self.offset, 0.0, self.distance);
         let pose = Isometry3::from_parts(Translation3::from(centre), from.rotation);
         let mut o = SceneObject::new(Mesh::cuboid(self.half_extents, self.albedo), pose);
         o.cameras = Some(vec![self.camera]);
@@ -476,7 +476,8 @@ impl Case {
 }
 
 /// Header of the README table of [`cases`].
-pub const TABLE_HEADER: &str = "| scene | mean | max | within 2 mm | Locked while > 5 mm off |\n|---|---|---|---|---|\n";
+pub const TABLE_HEADER: &str =
+    "| scene | mean | max | within 2 mm | Locked while > 5 mm off |\n|---|---|---|---|---|\n";
 
 /// The 2.5 Hz, 20 mm sinusoid along the peg's axis.
 const FAST: Motion = Motion::Sinusoid {
@@ -490,10 +491,11 @@ const SLOW: Motion = Motion::Sinusoid {
     frequency: 1.0,
 };
 
-/// The reach: across the block in one second, peak speed 0.49 m/s.
-const REACH: Motion = Motion::Reach { duration: 1.0 };
+/// The reach: across the block in 0.6 s, peak speed 0.81 m/s.
+const REACH: Motion = Motion::Reach { duration: 0.6 };
 
-/// The scenes of issue 15, then the ones the thesis's stages lose.
+/// The scenes of issue 15, then three of them with the thesis's stages
+/// alone.
 pub fn cases() -> Vec<Case> {
     let full = |name, label, scene| Case {
         name,
@@ -525,7 +527,7 @@ pub fn cases() -> Vec<Case> {
     };
     let occluder = Scene {
         frames: 40,
-        motion: SLOW,
+        motion: FAST,
         occluder: Some((0.3, 1.3)),
         ..Scene::default()
     };
@@ -537,7 +539,7 @@ pub fn cases() -> Vec<Case> {
         ),
         full(
             "reach",
-            "reach carrying the peg across the block in 1 s",
+            "reach carrying the peg across the block in 0.6 s",
             reach.clone(),
         ),
         full(
@@ -547,7 +549,7 @@ pub fn cases() -> Vec<Case> {
         ),
         full(
             "occluder",
-            "occluder covering the peg in camera 0 for 1 s, 1 Hz",
+            "occluder covering the peg in camera 0 for 1 s, 2.5 Hz sinusoid",
             occluder.clone(),
         ),
         thesis(
@@ -555,11 +557,7 @@ pub fn cases() -> Vec<Case> {
             "the 2.5 Hz sinusoid, thesis's stages alone",
             sinusoid,
         ),
-        thesis(
-            "thesis reach",
-            "the reach, thesis's stages alone",
-            reach,
-        ),
+        thesis("thesis reach", "the reach, thesis's stages alone", reach),
         thesis(
             "thesis occluder",
             "the occluder, thesis's stages alone",

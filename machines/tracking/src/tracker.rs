@@ -338,8 +338,8 @@ struct Outcome {
     camera_used: Vec<usize>,
     /// Cameras dropped because their inliers collapsed.
     dropped: Vec<usize>,
-    /// Per camera: median distance of its collinear edges from the new
-    /// pose's projection, pixels.
+    /// Per camera: median distance of its collinear edges from the
+    /// projection of the pose the other cameras give, pixels.
     camera_residual_px: Vec<Option<f64>>,
 }
 
@@ -1198,13 +1198,38 @@ impl Tracker {
         report.correction_m = ds.fixed_rows::<3>(0).norm();
         report.correction_rad = ds.fixed_rows::<3>(3).norm();
         let new_pose = apply_pose_increment(pose, &Vector6::from(ds));
-        let camera_residual_px = camera_medians(
-            self.cameras.len(),
-            candidates
+        // Agreement: each camera's collinear edges against the pose the
+        // other cameras' inliers give on their own (the fused pose is
+        // pulled towards a camera that disagrees; without it, it is not).
+        let solve = |without: usize| {
+            let rest = candidates
                 .iter()
                 .zip(&rows)
-                .map(|(&i, row)| (meas[i].camera, row.residual(&ds).abs())),
-        );
+                .zip(&use_row)
+                .filter(|((i, _), u)| **u && meas[**i].camera != without)
+                .map(|((_, row), _)| row);
+            match &prior {
+                Some(p) => regularised(rest, r, p),
+                None => least_squares(rest),
+            }
+        };
+        let mut camera_residual_px = vec![None; self.cameras.len()];
+        if self.cameras.len() > 1 {
+            for (c, slot) in camera_residual_px.iter_mut().enumerate() {
+                if camera_used[c] == 0 {
+                    continue;
+                }
+                let Some(others) = solve(c) else { continue };
+                *slot = camera_medians(
+                    self.cameras.len(),
+                    candidates
+                        .iter()
+                        .zip(&rows)
+                        .filter(|(i, _)| meas[**i].camera == c)
+                        .map(|(&i, row)| (meas[i].camera, row.residual(&others).abs())),
+                )[c];
+            }
+        }
         Outcome {
             pose: Some(new_pose),
             report,
@@ -1226,10 +1251,7 @@ const MIN_EDGES_FOR_AGREEMENT: usize = 6;
 
 /// Per camera, the median of the `(camera, value)` pairs' values (`None`
 /// with fewer than [`MIN_EDGES_FOR_AGREEMENT`]).
-fn camera_medians(
-    cameras: usize,
-    values: impl Iterator<Item = (usize, f64)>,
-) -> Vec<Option<f64>> {
+fn camera_medians(cameras: usize, values: impl Iterator<Item = (usize, f64)>) -> Vec<Option<f64>> {
     let mut per: Vec<Vec<f64>> = vec![Vec::new(); cameras];
     for (c, v) in values {
         if let Some(p) = per.get_mut(c) {

@@ -80,7 +80,13 @@ fn the_readme_table_lists_every_case_in_order() {
     let labels: Vec<String> = quoted
         .lines()
         .skip(TABLE_HEADER.lines().count())
-        .map(|l| l.split(" | ").next().unwrap_or("").trim_start_matches("| ").to_string())
+        .map(|l| {
+            l.split(" | ")
+                .next()
+                .unwrap_or("")
+                .trim_start_matches("| ")
+                .to_string()
+        })
         .collect();
     let expected: Vec<String> = cases().iter().map(|c| c.label.to_string()).collect();
     assert_eq!(labels, expected);
@@ -123,13 +129,21 @@ fn thesis_stages_alone_lose_the_peg_in_the_sinusoid() {
     lost("thesis sinusoid");
 }
 
+/// Not the failure the issue expected: the thesis's stages keep this
+/// reach (its motion is across the peg's axis, which the long edges hold,
+/// and the block's edges are told apart by the collinearity stage). The
+/// row is kept in the table to say so.
 #[test]
-fn thesis_stages_alone_lose_the_peg_in_the_reach() {
-    lost("thesis reach");
+fn thesis_stages_alone_keep_the_reach() {
+    let s = run_case("thesis reach");
+    assert_eq!(s.false_locks, 0);
 }
 
+/// The thesis's stages lose the peg in the occluder scene, but in its
+/// first frames, before the panel arrives, as in the sinusoid: the loss is
+/// the motion's, not the panel's.
 #[test]
-fn thesis_stages_alone_lose_the_peg_behind_the_occluder() {
+fn thesis_stages_alone_lose_the_peg_in_the_occluder_scene() {
     lost("thesis occluder");
 }
 
@@ -181,11 +195,13 @@ fn planted_error_along_the_weak_axis_is_lost_then_reacquired() {
     assert!(r.errors(scene.frames - 1).peg_mm < 1.0);
 }
 
-/// `image` moved by `dx` pixels to the right (the vacated columns repeat
-/// the border).
-fn shifted(image: &image::GrayImage, dx: u32) -> image::GrayImage {
+/// `image` moved by `dx` (0 to 1) pixels to the right, linearly
+/// interpolated (the first column stays).
+fn shifted(image: &image::GrayImage, dx: f64) -> image::GrayImage {
     image::GrayImage::from_fn(image.width(), image.height(), |x, y| {
-        *image.get_pixel(x.saturating_sub(dx), y)
+        let at = |x: u32| image.get_pixel(x, y)[0] as f64;
+        let v = (1.0 - dx) * at(x) + dx * at(x.saturating_sub(1));
+        image::Luma([v.round() as u8])
     })
 }
 
@@ -243,5 +259,7 @@ fn a_camera_fed_a_shifted_image_degrades_the_lock() {
     );
 }
 
-/// Pixels camera 1's image is shifted by.
-const SHIFT_PX: u32 = 2;
+/// Pixels camera 1's image is shifted by: small enough that the pose
+/// stage keeps most of its edges (at 2 px it drops them, and the inlier
+/// fraction alone degrades the lock).
+const SHIFT_PX: f64 = 0.8;
