@@ -37,7 +37,11 @@ fn poses_parse_and_errors_say_why() {
 /// A three-camera sequence of the box at `poses` written into `dir`
 /// (`DIR/camC/NAME.png`, frame `f` named `name(f)`), with its camera file
 /// and model, and the arguments that track it from the first pose.
-fn write_sequence(dir: &Path, poses: &[Isometry3<f64>], name: impl Fn(usize) -> String) -> TrackArgs {
+fn write_sequence(
+    dir: &Path,
+    poses: &[Isometry3<f64>],
+    name: impl Fn(usize) -> String,
+) -> TrackArgs {
     let rig = three_camera_rig();
     let model = test_object();
     let mut renderer = Renderer::new(RenderConfig::default());
@@ -45,8 +49,11 @@ fn write_sequence(dir: &Path, poses: &[Isometry3<f64>], name: impl Fn(usize) -> 
         std::fs::create_dir_all(dir.join(format!("cam{c}"))).unwrap();
     }
     for (f, pose) in poses.iter().enumerate() {
-        let images =
-            renderer.render_all(&rig, &[SceneObject::new(test_mesh(&model), *pose)], f as u64);
+        let images = renderer.render_all(
+            &rig,
+            &[SceneObject::new(test_mesh(&model), *pose)],
+            f as u64,
+        );
         for (c, img) in images.iter().enumerate() {
             img.save(dir.join(format!("cam{c}/{}.png", name(f))))
                 .unwrap();
