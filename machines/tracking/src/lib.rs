@@ -49,11 +49,13 @@
 //!   (`partial_occlusion_of_one_camera_is_tolerated`); the peg and the hole
 //!   tracked together.
 //! - `tests/scenes.rs`, on the peg-and-hole scenes of [`scenes`] (three
-//!   768 × 576 cameras): a 2.5 Hz, 20 mm sinusoid along the peg's axis, a
-//!   reach across the block, textured clutter and an occluder crossing one
-//!   camera, each within 5 mm every frame, under 2 mm on average and never
-//!   Locked while more than 5 mm off; the thesis's stages alone losing the
-//!   sinusoid; a pose planted 20 mm along the peg's axis reported Lost on
+//!   768 × 576 cameras, [`scenes::cases`]): a 2.5 Hz, 20 mm sinusoid along
+//!   the peg's axis, a reach carrying the peg across the block, textured
+//!   clutter and an occluder covering the peg in one camera for a second,
+//!   each within 5 mm every frame, under 2 mm on average and never Locked
+//!   while more than 5 mm off; the thesis's stages alone losing the
+//!   sinusoid; a camera fed a shifted image degrading the lock; each case's
+//!   row of the README's table checked against what it prints; a pose planted 20 mm along the peg's axis reported Lost on
 //!   the next frame and re-acquired.
 //! - `tests/figures.rs`: Figures 5.4 and 5.6 written as PNG ([`figures`]).
 //! - `tests/camera_states.rs`: a nudged camera recalibrated by the filter

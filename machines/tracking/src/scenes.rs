@@ -10,11 +10,12 @@
 //! - [`Motion::Sinusoid`]: `A sin(2π f t)` along the peg's long axis (the
 //!   insertion direction, the one only the short end edges observe);
 //! - [`Motion::Reach`]: a minimum-jerk reach carrying the peg across the
-//!   block, in front of it in some views;
+//!   block, from beside it, over it and down beside it ([`reach_centre`]);
 //!
 //! and the disturbances: textured clutter behind the scene (rectangles and
-//! line segments of the background's texture) and an occluder that crosses
-//! one camera's view.
+//! line segments of the background's texture) and an occluder that covers
+//! the peg in one camera for a while ([`scene_occluder`]). [`cases`] are
+//! the scenes of the issue with the tracker that runs each.
 
 use crate::edge_search::GrayView;
 use crate::experiments::pose_error;

@@ -81,10 +81,10 @@ fn castle_sequence_is_tracked_more_accurately_than_visp() {
         sorted[sorted.len() / 2]
     );
     assert_eq!(t_err.len(), 40);
-    // Measured: 0.50 / 0.96 mm and 0.11 / 0.34 deg; bounds leave some room
-    // and stay well inside ViSP's figures.
+    // Issue 15: no regression from 0.5 mm / 0.12 deg mean (measured
+    // 0.465 / 0.107 on 18 December 2026).
     assert!(
-        mean(&t_err) < 1.0,
+        mean(&t_err) < 0.5,
         "mean translation error {:.3} mm",
         mean(&t_err)
     );
@@ -94,7 +94,7 @@ fn castle_sequence_is_tracked_more_accurately_than_visp() {
         max(&t_err)
     );
     assert!(
-        mean(&r_err) < 0.3,
+        mean(&r_err) < 0.12,
         "mean rotation error {:.3} deg",
         mean(&r_err)
     );
