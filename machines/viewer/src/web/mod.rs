@@ -28,6 +28,7 @@
 //! `active`, `overlay`, `replay`) report what it shows, for tests.
 
 pub mod access;
+pub mod decode;
 mod http;
 
 use crate::scene::{Scene, ViewUpdate};
