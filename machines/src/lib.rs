@@ -3,6 +3,7 @@
 //! binary runs.
 
 pub mod calibrate;
+pub mod figures;
 pub mod rig;
 pub mod teleop;
 pub mod tracker;

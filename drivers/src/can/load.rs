@@ -109,6 +109,111 @@ pub fn max_rate(layout: Layout, rates: BitRates) -> f64 {
     1.0 / cycle_time(layout, rates)
 }
 
+/// The frame lengths docs/CAN.md quotes (its `can-frames` block): each kind
+/// and size of frame in a cycle, worst case.
+pub fn frames_table() -> String {
+    let mut kinds: Vec<(bool, usize)> = [Layout::Classic, Layout::Fd]
+        .into_iter()
+        .flat_map(|layout| {
+            cycle_frames(layout)
+                .into_iter()
+                .map(move |(id, len)| (layout == Layout::Fd && id != super::map::id::SYNC, len))
+        })
+        .collect();
+    kinds.sort_unstable();
+    kinds.dedup();
+    let mut s = String::from(
+        "| frame | data bytes | bits at the nominal rate | bits at the data rate | time at 1 / 5 Mbit/s |\n\
+         | --- | --- | --- | --- | --- |\n",
+    );
+    for (fd, len) in kinds {
+        let time_us = frame_time(len, fd, BitRates::FD_1M_5M) * 1e6;
+        let (kind, nominal, data) = if fd {
+            let (n, d) = fd_frame_bits(len);
+            ("CAN FD", n, d.to_string())
+        } else {
+            ("classic", classic_frame_bits(len), "-".to_string())
+        };
+        s += &format!("| {kind} | {len} | {nominal} | {data} | {time_us:.1} µs |\n");
+    }
+    s
+}
+
+/// The bus load docs/CAN.md quotes (its `can-load` block): each layout's
+/// cycle on one bus or split, the load at 1 kHz and the fastest loop.
+pub fn load_table() -> String {
+    let classic = BitRates::CLASSIC_1M;
+    let fd = BitRates::FD_1M_5M;
+    let one = cycle_time(Layout::Classic, classic);
+    let master = segment_cycle_time(Layout::Classic, classic, Segment::Master);
+    let slave = segment_cycle_time(Layout::Classic, classic, Segment::Slave);
+    let fd_one = cycle_time(Layout::Fd, fd);
+    // Classic CAN runs every bit at the nominal rate.
+    let bits = |t: f64| (t * classic.nominal).round();
+    let pct = |t: f64| 100.0 * t * 1000.0;
+    let row = |layout: &str, bus: &str, time: String, t: f64, bold: bool| {
+        let hz = (1.0 / t).floor();
+        let hz = if bold {
+            format!("**{hz} Hz**")
+        } else {
+            format!("{hz} Hz")
+        };
+        format!("| {layout} | {bus} | {time} | {:.1} % | {hz} |\n", pct(t))
+    };
+    let mut s = String::from(
+        "| layout | bus | bits (or time) per cycle | load at 1 kHz | fastest loop |\n\
+         | --- | --- | --- | --- | --- |\n",
+    );
+    s += &row(
+        "classic, 1 Mbit/s",
+        "one bus for everything",
+        format!("{} bits = {:.3} ms", bits(one), one * 1e3),
+        one,
+        true,
+    );
+    s += &row(
+        "classic, 1 Mbit/s",
+        "master bus (sync, master command and readings)",
+        format!("{} bits", bits(master)),
+        master,
+        false,
+    );
+    s += &row(
+        "classic, 1 Mbit/s",
+        "slave bus (sync, slave command, feedback, wrench)",
+        format!("{} bits", bits(slave)),
+        slave,
+        false,
+    );
+    s += &row(
+        "CAN FD, 1 / 5 Mbit/s",
+        "one bus for everything",
+        format!("{:.3} ms", fd_one * 1e3),
+        fd_one,
+        true,
+    );
+    let fits = |t: f64| {
+        if t * 1000.0 <= 1.0 {
+            "fits"
+        } else {
+            "does **not** fit"
+        }
+    };
+    s += &format!(
+        "\nSo at 1 kHz the full map {} one classic 1 Mbit/s bus; split onto two classic \
+         buses, the master's side {} ({:.0} % load) and the slave's side {} ({:.0} %); \
+         on CAN FD it {} one bus ({:.0} %).\n",
+        fits(one),
+        fits(master),
+        pct(master),
+        fits(slave),
+        pct(slave),
+        fits(fd_one),
+        pct(fd_one),
+    );
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,4 +1,5 @@
-//! Run reports: line and scatter plots written as PNG, and JSON figures.
+//! Run reports: line and scatter plots written as PNG, and JSON figures; and
+//! the figures quoted in the docs, kept current by [`figures`].
 //!
 //! Every experiment in the workspace returns its results as data; this crate
 //! turns that data into the files a report directory holds. Plots are drawn by
@@ -14,6 +15,8 @@
 //!     .save_png("step.png")
 //!     .unwrap();
 //! ```
+
+pub mod figures;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;

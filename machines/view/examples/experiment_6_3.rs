@@ -3,35 +3,14 @@
 //!
 //! `cargo run --release -p view --example experiment_6_3 -- [DIR] [SUBJECTS] [SEED] [CONFIDENCE]`
 //!
-//! `-- --update-doc` instead prints what `view::experiment`'s docs quote (the
-//! default experiment and its variants) and writes it into
-//! `src/experiment.rs`; the test `the_documented_results_are_what_the_code_prints`
-//! fails while the two differ.
+//! What `view::experiment`'s docs quote (the default experiment and its
+//! variants, [`view::experiment::documented_results`]) is renewed with the
+//! other figures: `cargo run --example figures -- --update`.
 
-use std::path::Path;
-use view::experiment::{ExperimentConfig, documented_results, run, with_documented_block};
-
-fn update_doc() -> Result<(), String> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/experiment.rs");
-    let source = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let text = documented_results();
-    print!("{text}");
-    let updated = with_documented_block(&source, &text)
-        .ok_or_else(|| format!("{}: no results block after **Result.**", path.display()))?;
-    std::fs::write(&path, updated).map_err(|e| format!("{}: {e}", path.display()))?;
-    println!("updated {}", path.display());
-    Ok(())
-}
+use view::experiment::{ExperimentConfig, run};
 
 fn main() {
-    let mut args = std::env::args().skip(1).peekable();
-    if args.peek().is_some_and(|a| a == "--update-doc") {
-        if let Err(e) = update_doc() {
-            eprintln!("cannot update the docs: {e}");
-            std::process::exit(1);
-        }
-        return;
-    }
+    let mut args = std::env::args().skip(1);
     let dir = args
         .next()
         .unwrap_or_else(|| "target/experiment_6_3".into());

@@ -25,13 +25,14 @@
 //! condition; completion itself is tested separately, by Cochran's Q over
 //! the nine conditions.
 //!
-//! **Result.** Written by
-//! `cargo run -p view --example experiment_6_3 -- --update-doc` (8 subjects,
-//! seed 1, the defaults; the test `the_documented_results_are_what_the_code_prints`
-//! fails when it no longer matches, to the digits shown): mean +- sd of the
-//! completion time of the completed trials, in seconds, with the number
-//! completed where some were not:
+//! **Result.** Written by [`documented_results`] through the figures
+//! command, `cargo run --example figures -- --update` (8 subjects, seed 1,
+//! the defaults; the figures test, `machines/tests/figures.rs`, fails when it
+//! no longer matches, to the digits shown): mean +- sd of the completion
+//! time of the completed trials, in seconds, with the number completed where
+//! some were not:
 //!
+//! <!-- figures:experiment-6-3 -->
 //! ```text
 //! sigma    B = 0.25 Hz         2.5 Hz              25 Hz
 //! 0.5 mm   7.9 +- 0.6          6.4 +- 0.6          5.8 +- 0.4
@@ -46,6 +47,7 @@
 //! penalty ratio to the matched bandwidth, other seeds: seed 2: 2.5 (7/8 completed), seed 3: 2.6 (7/8 completed)
 //! penalty ratio, operator confidence 1.5 standard errors: 1.1 (8/8 completed), 2.5 standard errors: - (0/8 completed) (default 2)
 //! ```
+//! <!-- /figures -->
 //!
 //! The high-noise, high-bandwidth penalty of the thesis appears: at the
 //! highest noise the raw (25 Hz) display takes clearly longer than the
@@ -646,7 +648,7 @@ impl ExperimentResult {
 }
 
 mod summary;
-pub use summary::{documented_block, documented_results, with_documented_block};
+pub use summary::documented_results;
 
 #[cfg(test)]
 mod tests {

@@ -1,5 +1,6 @@
-//! The experiment's results as text: the table and tests quoted in the
-//! module docs, and finding that block in the source to check or renew it.
+//! The experiment's results as text: the summary a run prints, and the
+//! figure the module docs quote (checked and renewed by the figures command,
+//! `machines::figures`).
 
 use super::{Condition, ExperimentConfig, ExperimentResult, FTest, run};
 use std::fmt::Write as _;
@@ -124,8 +125,9 @@ impl ExperimentResult {
     }
 }
 
-/// What the module docs quote: the default experiment's summary, then the
-/// penalty ratio for other seeds and for other confidence thresholds.
+/// What the module docs quote (the figure `experiment-6-3`): the default
+/// experiment's summary, then the penalty ratio for other seeds and for
+/// other confidence thresholds.
 pub fn documented_results() -> String {
     let base = ExperimentConfig::default();
     let mut out = run(&base).summary_text();
@@ -189,98 +191,9 @@ pub fn documented_results() -> String {
     out
 }
 
-/// The opening and closing lines of the results block in the module docs.
-const OPEN: &str = "//! ```text";
-const CLOSE: &str = "//! ```";
-/// The block follows the first line holding this.
-const ANCHOR: &str = "**Result.**";
-
-/// Byte range of the results block's lines (between the fences) in the
-/// source of `experiment.rs`.
-fn block_range(source: &str) -> Option<std::ops::Range<usize>> {
-    let anchor = source.find(ANCHOR)?;
-    let open = anchor + source[anchor..].find(OPEN)?;
-    let start = open + source[open..].find('\n')? + 1;
-    let mut end = start;
-    for line in source[start..].split_inclusive('\n') {
-        if line.trim_end() == CLOSE {
-            return Some(start..end);
-        }
-        end += line.len();
-    }
-    None
-}
-
-/// The results block quoted in the docs of `source`, without the `//! `.
-pub fn documented_block(source: &str) -> Option<String> {
-    let range = block_range(source)?;
-    Some(
-        source[range]
-            .lines()
-            .map(|l| {
-                l.strip_prefix("//!")
-                    .unwrap_or(l)
-                    .strip_prefix(' ')
-                    .unwrap_or("")
-            })
-            .map(|l| l.to_string() + "\n")
-            .collect(),
-    )
-}
-
-/// `source` with its results block replaced by `text`.
-pub fn with_documented_block(source: &str, text: &str) -> Option<String> {
-    let range = block_range(source)?;
-    let block: String = text
-        .lines()
-        .map(|l| {
-            if l.is_empty() {
-                "//!\n".to_string()
-            } else {
-                format!("//! {l}\n")
-            }
-        })
-        .collect();
-    Some(format!(
-        "{}{block}{}",
-        &source[..range.start],
-        &source[range.end..]
-    ))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    const SOURCE: &str = include_str!("../experiment.rs");
-
-    /// The figures in the module docs are what the code prints, to the
-    /// digits shown. Renew them with
-    /// `cargo run -p view --example experiment_6_3 -- --update-doc`.
-    #[test]
-    fn the_documented_results_are_what_the_code_prints() {
-        let quoted = documented_block(SOURCE).expect("experiment.rs has a results block");
-        let printed = documented_results();
-        assert!(
-            quoted == printed,
-            "the results quoted in experiment.rs are stale; run \
-             `cargo run -p view --example experiment_6_3 -- --update-doc`\n\
-             quoted:\n{quoted}\nprinted:\n{printed}"
-        );
-    }
-
-    #[test]
-    fn the_block_is_found_and_replaced() {
-        let src = "//! intro\n//! **Result.** see\n//!\n//! ```text\n//! old 1\n//! old 2\n//! ```\n//! after\n";
-        assert_eq!(documented_block(src).unwrap(), "old 1\nold 2\n");
-        let new = with_documented_block(src, "new\n\nlast\n").unwrap();
-        assert_eq!(
-            new,
-            "//! intro\n//! **Result.** see\n//!\n//! ```text\n//! new\n//!\n//! last\n//! ```\n//! after\n"
-        );
-        assert_eq!(documented_block(&new).unwrap(), "new\n\nlast\n");
-        assert!(documented_block("//! no block\n").is_none());
-    }
 
     #[test]
     fn p_values_keep_two_digits() {
