@@ -22,11 +22,9 @@ fn fenced(lang: &str, text: &str) -> String {
 /// Every quoted figure.
 pub fn all() -> Vec<Figure> {
     vec![
-        Figure::cheap(
-            "processes",
-            "machines::wiring::processes_doc()",
-            || Ok(crate::wiring::processes_doc()),
-        ),
+        Figure::cheap("processes", "machines::wiring::processes_doc()", || {
+            Ok(crate::wiring::processes_doc())
+        }),
         Figure::cheap("can-frames", "drivers::can::load::frames_table()", || {
             Ok(drivers::can::load::frames_table())
         }),

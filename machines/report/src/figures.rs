@@ -388,18 +388,18 @@ pub enum FiguresError {
         name: String,
         known: String,
     },
-    #[error("figure `{name}` ({source}) is quoted nowhere under {}", root.display())]
+    #[error("figure `{name}` ({by}) is quoted nowhere under {}", root.display())]
     Unquoted {
         name: String,
-        source: String,
+        by: String,
         root: PathBuf,
     },
     #[error("figure `{name}` is registered twice")]
     Duplicate { name: String },
-    #[error("figure `{name}` ({source}): {message}")]
+    #[error("figure `{name}` ({by}): {message}")]
     Generate {
         name: String,
-        source: String,
+        by: String,
         message: String,
     },
 }
@@ -508,7 +508,7 @@ pub fn run(figures: &[Figure], root: &Path, options: Options) -> Result<Outcome,
                     .generate()
                     .map_err(|message| FiguresError::Generate {
                         name: figure.name.into(),
-                        source: figure.source.clone(),
+                        by: figure.source.clone(),
                         message,
                     })?;
                 computed.insert(figure.name, text);
@@ -545,7 +545,7 @@ pub fn run(figures: &[Figure], root: &Path, options: Options) -> Result<Outcome,
     if let Some(f) = figures.iter().find(|f| !quoted.contains_key(f.name)) {
         return Err(FiguresError::Unquoted {
             name: f.name.into(),
-            source: f.source.clone(),
+            by: f.source.clone(),
             root: root.to_path_buf(),
         });
     }

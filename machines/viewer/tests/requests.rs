@@ -62,7 +62,10 @@ fn valid_requests_read_as_the_server_routes_them() {
         panic!("another origin was not refused");
     };
     assert!(why.contains("evil.example"), "{why}");
-    assert_eq!(read_client(b"GET / HT", local(), false), ClientBytes::Incomplete);
+    assert_eq!(
+        read_client(b"GET / HT", local(), false),
+        ClientBytes::Incomplete
+    );
     assert!(matches!(
         read_client(b"\x01\x02 nonsense\r\n\r\n", local(), false),
         ClientBytes::Malformed(_)

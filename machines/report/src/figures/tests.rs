@@ -1,7 +1,8 @@
 use super::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-const DOC: &str = "# Title\n\ntext\n<!-- figures:table -->\n| a |\n| 1 |\n<!-- /figures -->\nmore\n";
+const DOC: &str =
+    "# Title\n\ntext\n<!-- figures:table -->\n| a |\n| 1 |\n<!-- /figures -->\nmore\n";
 const RUST: &str = "//! Docs.\n//!\n//! <!-- figures:result -->\n//! ```text\n//! x = 1\n//!\n//! y = 2\n//! ```\n//! <!-- /figures -->\n//! After.\nfn f() {}\n";
 
 #[test]
@@ -47,7 +48,11 @@ fn markers_that_do_not_pair_up_name_their_line() {
     let e = blocks("a\n<!-- /figures -->\n").unwrap_err();
     assert_eq!((e.line, e.message.contains("closes no block")), (2, true));
     let e = blocks("<!-- figures:a -->\n<!-- figures:b -->\n").unwrap_err();
-    assert!(e.to_string().starts_with("line 2: a block opens inside the block `a`"), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("line 2: a block opens inside the block `a`"),
+        "{e}"
+    );
     let e = blocks("<!-- figures: -->\n<!-- /figures -->\n").unwrap_err();
     assert!(e.message.contains("not a block name"), "{e}");
     let e = blocks("//! <!-- figures:a -->\n<!-- /figures -->\n").unwrap_err();
@@ -103,7 +108,10 @@ fn a_stale_block_is_reported_then_rewritten() {
     assert_eq!(text, DOC.replace("| 1 |", "| 2 |"));
     let out = run(&[table()], &dir, CHECK).unwrap();
     assert!(out.stale.is_empty());
-    assert_eq!(out.current, vec![(PathBuf::from("README.md"), "table".into())]);
+    assert_eq!(
+        out.current,
+        vec![(PathBuf::from("README.md"), "table".into())]
+    );
 }
 
 #[test]
@@ -113,15 +121,23 @@ fn unknown_blocks_unquoted_figures_and_failures_are_errors() {
     assert!(e.contains("a.md:4: no figure is named `table`"), "{e}");
     let other = Figure::cheap("other", "other()", || Ok(String::new()));
     let e = run(&[table(), other], &dir, CHECK).unwrap_err().to_string();
-    assert!(e.contains("figure `other` (other()) is quoted nowhere"), "{e}");
-    let e = run(&[table(), table()], &dir, CHECK).unwrap_err().to_string();
+    assert!(
+        e.contains("figure `other` (other()) is quoted nowhere"),
+        "{e}"
+    );
+    let e = run(&[table(), table()], &dir, CHECK)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("registered twice"), "{e}");
     let failing = Figure::cheap("table", "table()", || Err("no data".into()));
     let e = run(&[failing], &dir, CHECK).unwrap_err().to_string();
     assert_eq!(e, "figure `table` (table()): no data");
     let dir = folder(&[("a.md", "<!-- figures:x -->\n")]);
     let e = run(&[], &dir, CHECK).unwrap_err().to_string();
-    assert!(e.contains("a.md:line 1: the block `x` is never closed"), "{e}");
+    assert!(
+        e.contains("a.md:line 1: the block `x` is never closed"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -132,33 +148,60 @@ fn slow_figures_only_when_asked_and_measured_ones_never_compared() {
     ]);
     let slow = || Figure::slow("table", "study()", || Ok("| a |\n| 3 |\n".into()));
     let timing = || Figure::measured("timing", ".", &["sh", "-c", "echo 1.5 ms"]);
-    let out = run(&[slow(), timing()], &dir, CHECK).unwrap();
-    assert!(out.stale.is_empty() && out.current.is_empty());
-    assert_eq!(out.skipped.len(), 2);
-    let slow_check = Options {
-        mode: Mode::Check,
-        slow: true,
-    };
-    let out = run(&[slow(), timing()], &dir, slow_check).unwrap();
-    assert_eq!(out.stale.len(), 1);
-    assert_eq!(out.stale[0].name, "table");
-    assert_eq!(out.skipped, vec![("b.md".into(), "timing".into(), Cost::Measured)]);
     let slow_update = Options {
         mode: Mode::Update,
         slow: true,
     };
+    let slow_check = Options {
+        mode: Mode::Check,
+        slow: true,
+    };
+    // A timing block that does not name its command is stale, and only
+    // rerunning the command renews it.
+    for options in [CHECK, UPDATE] {
+        let out = run(&[slow(), timing()], &dir, options).unwrap();
+        assert_eq!(out.stale.len(), 1);
+        assert!(!out.stale[0].rewritten);
+        assert!(
+            out.summary().contains("b.md:1: `timing` stale"),
+            "{}",
+            out.summary()
+        );
+    }
     run(&[slow(), timing()], &dir, slow_update).unwrap();
     let b = std::fs::read_to_string(dir.join("b.md")).unwrap();
     assert!(b.contains("Measured by `sh -c echo 1.5 ms`"), "{b}");
     assert!(b.contains("```text\n1.5 ms\n```\n<!-- /figures -->"), "{b}");
-    // A timing is not compared, but its block must name its command.
-    let other = || Figure::measured("timing", ".", &["sh", "-c", "echo 2 ms"]);
-    let out = run(&[slow(), other()], &dir, CHECK).unwrap();
-    assert_eq!(out.stale.len(), 1);
-    assert!(!out.stale[0].rewritten);
-    assert!(out.summary().contains("b.md:1: `timing` stale"), "{}", out.summary());
+    // Then the slow figure is current, and the timing is never compared.
+    let out = run(&[slow(), timing()], &dir, CHECK).unwrap();
+    assert!(out.stale.is_empty() && out.current.is_empty());
+    assert_eq!(out.skipped.len(), 2);
+    let out = run(&[slow(), timing()], &dir, slow_check).unwrap();
+    assert!(out.stale.is_empty());
+    assert_eq!(out.current, vec![("a.md".into(), "table".into())]);
+    assert_eq!(
+        out.skipped,
+        vec![("b.md".into(), "timing".into(), Cost::Measured)]
+    );
+    // The slow figure's change is seen only with --slow.
+    let changed = || Figure::slow("table", "study()", || Ok("| a |\n| 4 |\n".into()));
+    assert!(
+        run(&[changed(), timing()], &dir, CHECK)
+            .unwrap()
+            .stale
+            .is_empty()
+    );
+    assert_eq!(
+        run(&[changed(), timing()], &dir, slow_check)
+            .unwrap()
+            .stale
+            .len(),
+        1
+    );
     let failing = Figure::measured("timing", ".", &["false"]);
-    let e = run(&[slow(), failing], &dir, slow_update).unwrap_err().to_string();
+    let e = run(&[slow(), failing], &dir, slow_update)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("`false` failed"), "{e}");
 }
 
@@ -168,5 +211,9 @@ fn arguments() {
     assert_eq!(args(&[]).unwrap(), CHECK);
     assert_eq!(args(&["--update"]).unwrap(), UPDATE);
     assert!(args(&["--update", "--slow"]).unwrap().slow);
-    assert!(args(&["--fast"]).unwrap_err().contains("unknown argument `--fast`"));
+    assert!(
+        args(&["--fast"])
+            .unwrap_err()
+            .contains("unknown argument `--fast`")
+    );
 }

@@ -30,10 +30,9 @@ pub enum ClientBytes {
 }
 
 /// A connection that replays `input`, then reads end of file; what the
-/// server writes is kept (and ignored).
+/// server writes goes nowhere.
 struct Bytes<'a> {
     input: Cursor<&'a [u8]>,
-    output: Vec<u8>,
 }
 
 impl Read for Bytes<'_> {
@@ -44,7 +43,6 @@ impl Read for Bytes<'_> {
 
 impl Write for Bytes<'_> {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        self.output.extend_from_slice(buf);
         Ok(buf.len())
     }
     fn flush(&mut self) -> io::Result<()> {
@@ -57,7 +55,6 @@ impl Write for Bytes<'_> {
 pub fn read_client(input: &[u8], bound: SocketAddr, public: bool) -> ClientBytes {
     let mut stream = Bytes {
         input: Cursor::new(input),
-        output: Vec::new(),
     };
     let (_, head) = match http::read_head(&mut stream) {
         Ok(x) => x,
@@ -80,7 +77,6 @@ pub fn read_client(input: &[u8], bound: SocketAddr, public: bool) -> ClientBytes
     // already taken, then the rest of the connection: all of `input`.
     let replay = Bytes {
         input: Cursor::new(input),
-        output: Vec::new(),
     };
     let mut ws = match tungstenite::accept(replay) {
         Ok(ws) => ws,
