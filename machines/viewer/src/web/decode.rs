@@ -73,10 +73,13 @@ pub fn read_client(input: &[u8], bound: SocketAddr, public: bool) -> ClientBytes
     {
         return ClientBytes::Refused(why);
     }
-    // As the server does: the handshake re-reads the head from the bytes
-    // already taken, then the rest of the connection: all of `input`.
-    let replay = Bytes {
-        input: Cursor::new(input),
+    // As the server does: the handshake re-reads the head, then the rest of
+    // the connection. A page sends its frames after the server's answer, so
+    // the handshake reads the head alone.
+    let len = head.len.min(input.len());
+    let replay = Paced {
+        head: Cursor::new(&input[..len]),
+        rest: Cursor::new(&input[len..]),
     };
     let mut ws = match tungstenite::accept(replay) {
         Ok(ws) => ws,
@@ -99,5 +102,30 @@ pub fn read_client(input: &[u8], bound: SocketAddr, public: bool) -> ClientBytes
                 };
             }
         }
+    }
+}
+
+/// The head, then the rest: a read never runs from one into the other.
+struct Paced<'a> {
+    head: Cursor<&'a [u8]>,
+    rest: Cursor<&'a [u8]>,
+}
+
+impl Read for Paced<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let n = self.head.read(buf)?;
+        if n > 0 {
+            return Ok(n);
+        }
+        self.rest.read(buf)
+    }
+}
+
+impl Write for Paced<'_> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
     }
 }

@@ -17,6 +17,8 @@ pub struct RequestHead {
     pub origin: Option<String>,
     /// The `Host` header.
     pub host: Option<String>,
+    /// Bytes of the head, up to its blank line.
+    pub len: usize,
 }
 
 /// Why a request head could not be read.
@@ -58,7 +60,7 @@ pub fn parse_head(buf: &[u8]) -> Result<Option<RequestHead>, HeadError> {
     let mut req = httparse::Request::new(&mut headers);
     match req.parse(buf) {
         Ok(httparse::Status::Partial) => Ok(None),
-        Ok(httparse::Status::Complete(_)) => {
+        Ok(httparse::Status::Complete(len)) => {
             let method = req.method.unwrap_or_default().to_string();
             let target = req.path.unwrap_or("/");
             let path = target.split(['?', '#']).next().unwrap_or("/").to_string();
@@ -80,6 +82,7 @@ pub fn parse_head(buf: &[u8]) -> Result<Option<RequestHead>, HeadError> {
                 websocket,
                 origin: header("origin"),
                 host: header("host"),
+                len,
             }))
         }
         Err(e) => Err(HeadError::Malformed(e.to_string())),
