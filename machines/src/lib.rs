@@ -8,12 +8,14 @@
 //! - [`run`]: the one runner, its outcome, summary, report and `rig.toml`;
 //! - [`faults`]: faults injected into the simulated drivers and cameras, and
 //!   the table of the supervisors' reactions; [`soak`]: hours of the whole rig;
+//! - [`figures`]: every figure the docs quote, and the command that makes it;
 //! - [`experiments`]: the thesis's teleoperation experiments (tapping, MEC,
 //!   impact, Bode) as pure functions and their plots.
 
 pub mod calibrate;
 pub mod experiments;
 pub mod faults;
+pub mod figures;
 pub mod run;
 pub mod soak;
 pub mod teleop;

@@ -1,4 +1,5 @@
-//! Run reports: line and scatter plots written as PNG, and JSON figures.
+//! Run reports: line and scatter plots written as PNG, and JSON figures; and
+//! the figures quoted in the docs, kept current by [`figures`].
 //!
 //! Every experiment in the workspace returns its results as data; this crate
 //! turns that data into the files a report directory holds. Plots are drawn by
@@ -15,6 +16,7 @@
 //!     .unwrap();
 //! ```
 
+pub mod figures;
 pub mod quoted;
 
 use plotters::coord::Shift;

@@ -1,63 +1,19 @@
-//! Figures quoted in a document, kept equal to what the command that makes
-//! them prints.
+//! A quoted figure compared with a fresh print within a tolerance: the
+//! words equal, every number within a stated [`Tolerance`] (a figure
+//! computed in floating point may move in its last digit between machines
+//! or optimisation levels).
 //!
-//! A Markdown file marks each quoted block with a pair of HTML comments
-//! (invisible when rendered):
-//!
-//! ```text
-//! <!-- figures: scenes -->
-//! | scene | mean | max |
-//! ...
-//! <!-- /figures: scenes -->
-//! ```
-//!
-//! The command that prints the block (an example with `--update-doc`)
-//! writes it in with [`replace`]; a test reads it back with [`block`] and
-//! checks it against a fresh print with [`compare`], which asks the words
-//! to be equal and every number to agree within a stated [`Tolerance`]
-//! (measured figures may move in their last digit between machines).
+//! The blocks themselves (markers, reading, rewriting) are
+//! [`crate::figures`]'s; [`block`] reads one by name.
 
-/// The marker lines of block `name`.
-fn markers(name: &str) -> (String, String) {
-    (
-        format!("<!-- figures: {name} -->"),
-        format!("<!-- /figures: {name} -->"),
-    )
-}
-
-/// Byte range of block `name`'s contents (after the opening marker's line,
-/// up to the closing marker's line), `None` when either marker is missing
-/// or they are out of order.
-fn range(text: &str, name: &str) -> Option<std::ops::Range<usize>> {
-    let (open, close) = markers(name);
-    let start = text.find(&open)? + open.len();
-    let start = start + text[start..].find('\n')? + 1;
-    let end = start + text[start..].find(&close)?;
-    // The closing marker starts its own line.
-    let end = text[..end].rfind('\n').map_or(end, |n| (n + 1).max(start));
-    Some(start..end)
-}
-
-/// The contents of block `name` in `text` (lines between the markers, each
-/// ending in a newline), `None` when the block is not marked.
-pub fn block<'a>(text: &'a str, name: &str) -> Option<&'a str> {
-    range(text, name).map(|r| &text[r])
-}
-
-/// `text` with the contents of block `name` replaced by `contents` (a final
-/// newline is added when missing), `None` when the block is not marked.
-pub fn replace(text: &str, name: &str, contents: &str) -> Option<String> {
-    let r = range(text, name)?;
-    let nl = if contents.is_empty() || contents.ends_with('\n') {
-        ""
-    } else {
-        "\n"
-    };
-    Some(format!(
-        "{}{contents}{nl}{}",
-        &text[..r.start],
-        &text[r.end..]
-    ))
+/// The text of the first block named `name` in `text`, `None` when there
+/// is none (or the markers do not pair up).
+pub fn block(text: &str, name: &str) -> Option<String> {
+    crate::figures::blocks(text)
+        .ok()?
+        .into_iter()
+        .find(|b| b.name == name)
+        .map(|b| b.content)
 }
 
 /// How far a quoted number may be from the printed one: within `absolute`
@@ -192,24 +148,16 @@ pub fn compare(quoted: &str, printed: &str, tolerance: Tolerance) -> Result<(), 
 mod tests {
     use super::*;
 
-    const DOC: &str = "# Title\n\nintro\n\n<!-- figures: t -->\n| a | 1.50 mm |\n| cam0 | -2 |\n<!-- /figures: t -->\n\nafter\n";
+    const DOC: &str = "# Title\n\nintro\n\n<!-- figures:t -->\n| a | 1.50 mm |\n| cam0 | -2 |\n<!-- /figures -->\n\nafter\n";
 
     #[test]
-    fn the_block_is_found_and_replaced() {
-        assert_eq!(block(DOC, "t"), Some("| a | 1.50 mm |\n| cam0 | -2 |\n"));
-        assert_eq!(block(DOC, "other"), None);
-        let new = replace(DOC, "t", "| a | 1.70 mm |").unwrap();
-        assert_eq!(block(&new, "t"), Some("| a | 1.70 mm |\n"));
-        assert!(new.starts_with("# Title\n\nintro\n\n<!-- figures: t -->\n"));
-        assert!(new.ends_with("<!-- /figures: t -->\n\nafter\n"));
-        assert_eq!(replace("no markers", "t", "x"), None);
-        // An empty block stays replaceable.
-        let empty = replace(DOC, "t", "").unwrap();
-        assert_eq!(block(&empty, "t"), Some(""));
+    fn the_block_is_found_by_name() {
         assert_eq!(
-            block(&replace(&empty, "t", "x\n").unwrap(), "t"),
-            Some("x\n")
+            block(DOC, "t").as_deref(),
+            Some("| a | 1.50 mm |\n| cam0 | -2 |\n")
         );
+        assert_eq!(block(DOC, "other"), None);
+        assert_eq!(block("<!-- figures:t -->\nnever closed\n", "t"), None);
     }
 
     #[test]

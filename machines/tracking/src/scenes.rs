@@ -476,6 +476,17 @@ impl Case {
     }
 }
 
+/// The README's table: every case of [`cases`] run and summarised, a row
+/// each (slow: it renders and tracks every scene).
+pub fn table() -> String {
+    let mut table = TABLE_HEADER.to_string();
+    for case in cases() {
+        table.push_str(&case.row(&summarise(&case.run())));
+        table.push('\n');
+    }
+    table
+}
+
 /// Header of the README table of [`cases`].
 pub const TABLE_HEADER: &str =
     "| scene | mean | max | within 2 mm | Locked while > 5 mm off |\n|---|---|---|---|---|\n";

@@ -32,6 +32,7 @@
 //! `source`: `tracker`, `camera` or `scene`) report what it shows, for tests.
 
 pub mod access;
+pub mod decode;
 mod http;
 
 use crate::scene::{Scene, ViewUpdate};
