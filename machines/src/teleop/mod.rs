@@ -1,12 +1,8 @@
-//! The teleop controller: the simulated teleoperation experiments that
-//! reproduce the thesis's results (tapping, Figure 5.11's MEC trajectories,
-//! Figure 5.13's impacts, the notch's Bode plot), each a pure function that
-//! returns data, plus [`plots`] that writes them as PNG and JSON; and the
-//! [`safety`] checks. The supervisor (`teleop.fsm`, not yet written) will sit
-//! on [`force_reflection::TeleopCycle`] and [`safety::SafetyMonitor`].
+//! The teleop controller: its supervisor (`fsm/teleop.fsm` and its actions,
+//! [`supervisor`]) and what those actions talk to ([`io::RigIo`]: the
+//! devices, the frame exchange and the time), and the [`recorder`] on
+//! the real rig's CAN link.
 
-pub mod bode;
-pub mod impact;
-pub mod mec;
-pub mod plots;
-pub mod tapping;
+pub mod io;
+pub mod recorder;
+pub mod supervisor;

@@ -15,7 +15,13 @@ use super::operator::{self, OperatorActions, OperatorStatus};
 use super::ports::{Late, ToTeleop, ToView};
 use super::world::{self, WorldActions};
 use super::{GRABBER, OPERATOR, TELEOP, TRACKER, VIEW, WORLD};
-use crate::rig::teleop::{
+use crate::run::hooks::{
+    ContactGeometry, SharedTimes, TeleopHandback, TimedTeleop, TimedTracker, TrackerLinks,
+};
+use crate::run::watch::Watched;
+use crate::run::whole_rig::WholeRig;
+use crate::teleop::io::ContactEstimate;
+use crate::teleop::supervisor::{
     Event as TeleopEvent, Machine as TeleopMachine, State as TeleopState, TeleopActions,
     TeleopConfig,
 };
@@ -27,14 +33,11 @@ use crate::view::{
     Event as ViewEvent, Machine as ViewMachine, State as ViewState, ViewActions, ViewConfig,
     ViewFrame, ViewInput,
 };
-use crate::workcell::io::{ContactEstimate, HandInput, Truth, WorkcellIo};
-use crate::workcell::layout::Workcell;
-use crate::workcell::operator::{HandMapping, operator_config};
-use crate::workcell::scenario::WholeRig;
-use crate::workcell::supervisors::{
-    ContactGeometry, SharedTimes, TeleopHandback, TimedTeleop, TimedTracker, TrackerLinks,
-};
-use crate::workcell::watch::Watched;
+use crate::world::devices::FaultSchedule;
+use crate::world::display::{self, Taps};
+use crate::world::io::{HandInput, Truth, WorkcellIo};
+use crate::world::layout::Workcell;
+use crate::world::operator::{HandMapping, operator_config};
 use drivers::can::{SimCanDevices, VirtualBus};
 use drivers::sim::{RigConfig, SimRig};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -82,6 +85,12 @@ pub struct Wired {
     pub peg_index: usize,
     /// On `Threads`: what real-time scheduling the teleop thread gets here.
     pub realtime: Option<String>,
+    /// The links' counters, for the run's accounting.
+    pub probes: crate::faults::Probes,
+    /// The virtual CAN bus between teleop and the devices (its log records the frames).
+    pub bus: drivers::can::VirtualBus,
+    /// What the web viewer reads from the running rig.
+    pub taps: Taps,
 }
 
 /// Each supervisor's state, as it runs.
@@ -134,7 +143,7 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     let camera_period = Duration::from_secs_f64(1.0 / rig.camera_hz);
     let threads = kind == ExecutorKind::Threads;
 
-    let tracer = Tracer::ring(1 << 20);
+    let tracer = Tracer::ring(rig.trace_capacity);
     let mut ex = Executor::new(kind);
     let notices = ex.notices();
     let times = SharedTimes::default();
@@ -154,6 +163,7 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     let (poses_out, poses_in) = board(TrackedPoses::default());
     let (display_out, display_in) = board(ViewFrame::default());
     let (status_out, status_in) = board(OperatorStatus::default());
+    let (taps, tap_out) = display::taps(&tracer, &times, &poses_in);
     let to_view = Late::<ViewEvent, ViewInput>::default();
     let to_teleop = Late::<TeleopEvent, ()>::default();
     let to_tracker = Late::<TrackerEvent, TrackerInput>::default();
@@ -163,16 +173,18 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     let bus = VirtualBus::new(rig_config.seed ^ 0xCA4);
     let sim = SimRig::new(rig_config.clone());
     let leg_mid = sim.master.arm.legs();
-    let io = WorkcellIo::new(&bus, rig.layout, leg_mid).with_contact(contact_in);
+    let mut io = WorkcellIo::new(&bus, rig.layout, leg_mid);
+    let flooded = Default::default();
+    let mut probes = crate::faults::Probes::of(&bus, io.node(), &flooded);
     let sample_every = (1.0 / (VIEW_SAMPLE_HZ * teleop_config.period_s)).round() as u64;
     let handback = Arc::new(Mutex::new(None::<TeleopHandback>));
     let actions = TeleopActions::new(io, teleop_config)
+        .with_contact(contact_in)
         .with_view(Box::new(ToView(to_view.clone())), sample_every);
-    let (teleop_machine, teleop_state) = Watched::new(TeleopMachine::new(TimedTeleop::new(
-        actions,
-        times.clone(),
-        handback.clone(),
-    )));
+    let (teleop_machine, teleop_state) = Watched::new(TeleopMachine::new(
+        TimedTeleop::new(actions, times.clone(), handback.clone())
+            .with_reflected(tap_out.reflected),
+    ));
     let mut process = Process::new(TELEOP, teleop_machine, ())
         .timer(Timer::every(
             Duration::from_millis(1),
@@ -194,7 +206,8 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     // world: the devices on their end of the bus, stepped on their own
     // 1 kHz timer; the hand on the master; the truth out.
     let devices = SimCanDevices::new(sim, vec![bus.attach()], rig.layout, leg_mid);
-    let world_actions = WorldActions::new(devices, hand_in, truth_out, cell.tool_to_peg());
+    let world_actions = WorldActions::new(devices, &bus, hand_in, truth_out, cell.tool_to_peg())
+        .with_faults(FaultSchedule::new(rig.faults.injections()));
     let mut process = Process::new(WORLD, world::Machine::new(world_actions), ())
         .timer(Timer::every(
             Duration::from_secs_f64(1.0 / rig_config.sample_rate_hz),
@@ -245,7 +258,8 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
             TrackerActions::new(tracker, LockPolicy::default(), poses_out),
             times.clone(),
         )
-        .with_links(links),
+        .with_links(links)
+        .with_panel(tap_out.panel),
     ));
     let tracker = ex
         .add(Process::new(TRACKER, tracker_machine, TrackerInput::None).tracer(&tracer))
@@ -298,8 +312,9 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
 
     // grabber: the cameras on their own grid, the first frame now.
     let cameras = Rendered::new(&cell, rig.seed, truth_in.clone());
-    let grabber_actions =
-        GrabberActions::new(Box::new(cameras), to_tracker, camera_period, times.clone());
+    let cameras = crate::faults::cameras(cameras, &rig.faults, &to_tracker, &flooded);
+    probes.mail_links(&to_tracker, &to_view, &to_teleop);
+    let grabber_actions = GrabberActions::new(cameras, to_tracker, camera_period, times.clone());
     let grabber = ex
         .add(
             Process::new(GRABBER, grabber::Machine::new(grabber_actions), ())
@@ -360,6 +375,9 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
         hole_index,
         peg_index,
         realtime,
+        bus,
+        probes,
+        taps,
     })
 }
 

@@ -8,9 +8,10 @@
 //! the truth board (the grabber renders it, the run measures against it);
 //! the teleop controller only exchanges frames with the devices.
 
-use crate::workcell::io::{HandInput, Truth};
+use crate::world::devices::FaultSchedule;
+use crate::world::io::{HandInput, Truth};
 use drivers::Buttons;
-use drivers::can::SimCanDevices;
+use drivers::can::{SimCanDevices, VirtualBus};
 use drivers::sim::OperatorScript;
 use nalgebra::Isometry3;
 use runtime::board::{BoardReader, BoardWriter};
@@ -24,6 +25,9 @@ pub use self::world::{Event, Machine, State};
 /// hand in, the truth out.
 pub struct WorldActions {
     devices: SimCanDevices,
+    /// The bus the devices' nodes are on (the faults injected into it).
+    bus: VirtualBus,
+    faults: FaultSchedule,
     hand: BoardReader<HandInput>,
     hand_version: u64,
     truth: BoardWriter<Truth>,
@@ -34,14 +38,18 @@ pub struct WorldActions {
 impl WorldActions {
     /// The master starts at home with the deadman released; the peg's frame
     /// is the tool's times `tool_to_peg`. The truth board holds the start.
+    /// The devices' nodes are on `bus`.
     pub fn new(
         devices: SimCanDevices,
+        bus: &VirtualBus,
         hand: BoardReader<HandInput>,
         truth: BoardWriter<Truth>,
         tool_to_peg: Isometry3<f64>,
     ) -> Self {
         let mut world = WorldActions {
             devices,
+            bus: bus.clone(),
+            faults: FaultSchedule::default(),
             hand,
             hand_version: 0,
             truth,
@@ -51,6 +59,13 @@ impl WorldActions {
         world.put_hand(&HandInput::default());
         world.publish_truth();
         world
+    }
+
+    /// Inject `faults` into the devices and their bus as the world's clock
+    /// reaches them.
+    pub fn with_faults(mut self, faults: FaultSchedule) -> Self {
+        self.faults = faults;
+        self
     }
 
     /// The simulated devices (their physics included).
@@ -65,6 +80,8 @@ impl WorldActions {
             self.hand_version = hand.version;
             self.put_hand(&hand.value);
         }
+        let t = self.devices.rig.time();
+        self.faults.apply_due(t, &self.bus, &mut self.devices);
         // The devices accept whatever arrives; the controller counts faults.
         let _ = self.devices.step();
         self.publish_truth();
@@ -112,7 +129,7 @@ impl world::Actions for WorldActions {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::workcell::io::WorkcellIo;
+    use crate::world::io::WorkcellIo;
     use drivers::can::{Layout, VirtualBus};
     use drivers::sim::{RigConfig, SimRig};
     use nalgebra::Vector3;
@@ -129,7 +146,7 @@ mod tests {
 
     #[test]
     fn the_hand_moves_the_master_the_truth_follows_and_the_readings_reach_teleop() {
-        use crate::rig::io::RigIo;
+        use crate::teleop::io::RigIo;
         let config = RigConfig::default();
         let home = config.master.home();
         let bus = VirtualBus::new(1);
@@ -139,7 +156,8 @@ mod tests {
         let mut teleop = WorkcellIo::new(&bus, Layout::Fd, leg_mid);
         let (mut hand_out, hand_in) = runtime::board(HandInput::default());
         let (truth_out, truth_in) = runtime::board(truth0());
-        let mut world = WorldActions::new(devices, hand_in, truth_out, Isometry3::identity());
+        let mut world =
+            WorldActions::new(devices, &bus, hand_in, truth_out, Isometry3::identity());
         assert_eq!(truth_in.get().t, 0.0);
         hand_out.publish(HandInput {
             offset: Vector3::new(0.01, 0.0, 0.0),
