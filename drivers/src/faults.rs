@@ -8,7 +8,7 @@
 //! - [`NodeFaults`]: what the simulated devices' bus nodes do wrong
 //!   ([`crate::can::SimCanDevices::faults`]): a stuck or spiking wrist
 //!   sensor, the deadman read as released, a slave joint pushed past its
-//!   limit, a driver that panics.
+//!   limit. (A panicking driver is the controller's: `machines`' faults.)
 //!
 //! Device silence is [`crate::sim::SimFaults`]; loss, delay and jitter are
 //! [`crate::can::Faults`].
@@ -86,8 +86,6 @@ pub struct NodeFaults {
     /// The slave reports this joint just past its upper limit (the arm at
     /// its stop, as its limit switch or encoder would say).
     pub joint_past_limit: Option<usize>,
-    /// The devices' driver panics on its next cycle (once).
-    pub panic_next_cycle: bool,
 }
 
 /// How far past its limit [`NodeFaults::joint_past_limit`] pushes a joint (rad).

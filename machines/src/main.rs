@@ -62,7 +62,7 @@ struct SoakArgs {
     #[arg(long, default_value_t = 1.0)]
     hours: f64,
     /// The cameras' frame rate (Hz): rendering is the soak's cost.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 25.0)]
     camera_hz: f64,
     #[arg(long, default_value_t = 1)]
     seed: u64,

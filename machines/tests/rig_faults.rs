@@ -151,14 +151,20 @@ fn corrupted_frames_are_refused_and_reach_the_safe_hold() {
             let (ms, row) = reacted(&text, layout);
             assert!(ms < 250.0, "{text} {layout:?}: {ms} ms ({row:?})");
             let a = &run_of(&text, layout).outcome.accounting;
-            let damaged = a
+            let to_controller = a
                 .can
                 .iter()
                 .find(|c| c.link == DEVICES_TO_CONTROLLER)
-                .unwrap()
-                .corrupted_by_fault;
+                .unwrap();
+            let damaged = to_controller.corrupted_by_fault;
             assert!(damaged > 0);
-            assert_eq!(a.controller_rejected, damaged, "{text} {layout:?}");
+            // Every damaged frame the controller read, it refused; the last
+            // cycle's answers may still be on the bus when the run ends.
+            assert!(a.controller_rejected <= damaged, "{text} {layout:?}");
+            assert!(
+                damaged - a.controller_rejected <= to_controller.in_flight,
+                "{text} {layout:?}: {a:?}"
+            );
         }
     }
 }

@@ -1,5 +1,5 @@
 //! The soak's short form: a few simulated minutes of the whole rig (cameras
-//! at 5 Hz: the rendering is the cost) lose no CAN frame, event or frame
+//! at 25 Hz) lose no CAN frame, event or frame
 //! set, keep memory bounded after the warm-up, and every supervisor's trace
 //! replays to the same states through fsm-lang's interpreter. `rig soak
 //! --hours 1` runs the hour.
@@ -24,7 +24,7 @@ fn a_few_simulated_minutes_lose_nothing_and_replay_to_the_same_states() {
             "{c:?}"
         );
     }
-    assert!(r.accounting.frames.grabbed >= 600);
+    assert!(r.accounting.frames.grabbed >= 3000);
     assert_eq!(r.accounting.frames.tracked, r.accounting.frames.grabbed);
     for p in &r.replays {
         assert!(p.records > 0, "{}", p.process);

@@ -60,9 +60,6 @@ impl SimCanDevices {
 
     /// Apply the controller's commands, step the physics one cycle, publish.
     pub fn step(&mut self) -> Vec<LinkEvent> {
-        if std::mem::take(&mut self.faults.panic_next_cycle) {
-            panic!("injected fault: the simulated devices' driver panicked");
-        }
         let mut events = Vec::new();
         for node in &mut self.nodes {
             let polled = self.monitor.poll(node);
@@ -330,19 +327,6 @@ mod tests {
         let limits = devices.rig.slave.arm.puma.limits;
         assert!(q[2] > limits.max[2], "{q:?}");
         assert!(limits.check(&q).is_err());
-    }
-
-    #[test]
-    fn an_injected_driver_panic_happens_once() {
-        let bus = VirtualBus::new(5);
-        let (mut link, mut devices) = rig_on(&bus, Layout::Classic);
-        devices.faults.panic_next_cycle = true;
-        let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            cycle(&mut link, &mut devices);
-        }));
-        assert!(caught.is_err());
-        assert!(!devices.faults.panic_next_cycle);
-        cycle(&mut link, &mut devices);
     }
 
     #[test]

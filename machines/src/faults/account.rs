@@ -79,12 +79,12 @@ impl Accounting {
     /// mail refused beyond what a flood caused, frame sets that vanished.
     pub fn unexplained(&self) -> u64 {
         let can: u64 = self.can.iter().map(CanCount::unexplained).sum();
-        let corrupted_to_controller = self
-            .can
-            .iter()
-            .find(|c| c.link == DEVICES_TO_CONTROLLER)
-            .map_or(0, |c| c.corrupted_by_fault);
-        let accepted_corrupt = corrupted_to_controller.saturating_sub(self.controller_rejected);
+        let to_controller = self.can.iter().find(|c| c.link == DEVICES_TO_CONTROLLER);
+        let corrupted_to_controller = to_controller.map_or(0, |c| c.corrupted_by_fault);
+        // Corrupted frames still on the bus at the end were never read.
+        let unread = to_controller.map_or(0, |c| c.in_flight);
+        let accepted_corrupt =
+            corrupted_to_controller.saturating_sub(self.controller_rejected + unread);
         let flood_refused = self.flood_posted - self.flood_accepted.min(self.flood_posted);
         let mail: u64 = self.mail.iter().map(|m| m.refused).sum();
         let mail = mail.saturating_sub(flood_refused + self.frames.refused);

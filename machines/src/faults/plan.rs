@@ -59,8 +59,8 @@ impl FaultPlan {
     }
 
     /// The device, node and bus state at every change, for
-    /// [`crate::world::devices::FaultSchedule`]. A driver panic happens once,
-    /// at its start.
+    /// [`crate::world::devices::FaultSchedule`], and the driver panics
+    /// (once each, at their start).
     pub fn injections(&self) -> Vec<(f64, Injection)> {
         let mut times: Vec<f64> = self
             .specs
@@ -93,7 +93,7 @@ impl FaultPlan {
                     FaultKind::SensorSpike { newtons } => node.sensor_spike_n += newtons,
                     FaultKind::JointLimit { joint } => node.joint_past_limit = Some(joint),
                     FaultKind::DeadmanRelease => node.deadman_released = true,
-                    FaultKind::DriverPanic => node.panic_next_cycle |= s.start_s == t,
+                    FaultKind::DriverPanic => {}
                     FaultKind::CameraDrop { .. }
                     | FaultKind::CameraBlack { .. }
                     | FaultKind::PegPlanted { .. }
@@ -104,6 +104,13 @@ impl FaultPlan {
             out.push((t, Injection::Node(node)));
             out.push((t, Injection::Bus(bus)));
         }
+        // A driver panic happens once, at its start.
+        for s in &self.specs {
+            if s.kind == FaultKind::DriverPanic {
+                out.push((s.start_s, Injection::DriverPanic));
+            }
+        }
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
         out
     }
 
@@ -215,16 +222,20 @@ mod tests {
     }
 
     #[test]
-    fn a_driver_panic_is_armed_once() {
-        let armed: Vec<bool> = plan(&["driver-panic@1s", "sensor-stuck@1.5s"])
-            .injections()
-            .into_iter()
-            .filter_map(|(_, i)| match i {
-                Injection::Node(n) => Some(n.panic_next_cycle),
-                _ => None,
-            })
+    fn a_driver_panic_is_armed_once_and_leaves_the_devices_alone() {
+        let injections = plan(&["driver-panic@1s", "sensor-stuck@1.5s"]).injections();
+        let panics: Vec<f64> = injections
+            .iter()
+            .filter(|(_, i)| *i == Injection::DriverPanic)
+            .map(|(t, _)| *t)
             .collect();
-        assert_eq!(armed, vec![true, false]);
+        assert_eq!(panics, vec![1.0]);
+        let mut schedule = crate::world::devices::FaultSchedule::new(injections);
+        let mut taken = schedule.take_driver_panics();
+        taken.check(0.5);
+        let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| taken.check(1.0)));
+        assert!(caught.is_err(), "due at 1 s");
+        taken.check(2.0);
     }
 
     #[test]

@@ -20,7 +20,7 @@
 //! | `camera-drop:CAM:RATE`    | camera CAM (1-3) drops that fraction of its frames (repeats its last) |
 //! | `camera-black:CAM`        | camera CAM delivers black images                       |
 //! | `peg-planted:MM`          | the cameras see the peg MM millimetres off its true place |
-//! | `driver-panic`            | the devices' driver panics once (an action panics)     |
+//! | `driver-panic`            | the controller's CAN driver panics once, in teleop's action |
 //! | `mailbox-flood:N`         | the camera source posts N notices to the tracker at once |
 //!
 //! For example `can-loss:0.2@1.5s` (20 % loss from 1.5 s on),

@@ -128,7 +128,9 @@ pub fn markdown(rows: &[Row]) -> String {
     );
     for r in rows {
         let time = match (r.time_ms, r.cycles) {
-            (Some(ms), Some(c)) => format!("{ms:.3} ms ({c} cycles)"),
+            (Some(ms), Some(c)) => {
+                format!("{ms:.3} ms ({c} cycle{})", if c == 1 { "" } else { "s" })
+            }
             _ => "-".to_string(),
         };
         out.push_str(&format!(

@@ -179,21 +179,7 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
         k += 1;
     }
 
-    // Ask each process to end through its own mailbox, then stop.
-    let _ = w.operator.post(wiring::operator::Event::Shutdown, ());
-    let _ = w.grabber.post(wiring::grabber::Event::Shutdown, ());
-    let _ = w.world.post(wiring::world::Event::Shutdown, ());
-    let _ = w
-        .teleop
-        .post(crate::teleop::supervisor::Event::Shutdown, ());
-    let _ = w.tracker.post(
-        crate::tracker::supervisor::Event::Shutdown,
-        crate::tracker::supervisor::TrackerInput::None,
-    );
-    let _ = w.view.post(
-        crate::view::Event::Shutdown,
-        crate::view::ViewInput::Nothing,
-    );
+    w.ask_to_end();
     let final_states: Vec<(String, String)> = w
         .states
         .now()

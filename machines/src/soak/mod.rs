@@ -8,8 +8,9 @@
 //!   interpreter ([`replay`]), streamed out of a small trace ring chunk by
 //!   chunk, so the whole trace is checked without being kept.
 //!
-//! The cameras render at a lower rate than the task's 25 Hz (the rendering
-//! is the run's cost); the model operator inserts the peg, lets go of the
+//! The cameras run at the task's 25 Hz (the rendering is the run's cost; at
+//! 5 Hz the tracker cannot follow the operator's reach and loses the peg);
+//! the model operator inserts the peg, lets go of the
 //! deadman and watches while the supervisors keep running (it does the task
 //! once: a repeating task is not built yet).
 
@@ -40,7 +41,7 @@ impl Default for Soak {
         Soak {
             seconds: 3600.0,
             seed: 1,
-            camera_hz: 5.0,
+            camera_hz: 25.0,
             chunk_s: 1.0,
             warmup_s: 60.0,
         }
@@ -158,20 +159,7 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
         }
         progress(t);
     }
-    let _ = w.operator.post(wiring::operator::Event::Shutdown, ());
-    let _ = w.grabber.post(wiring::grabber::Event::Shutdown, ());
-    let _ = w.world.post(wiring::world::Event::Shutdown, ());
-    let _ = w
-        .teleop
-        .post(crate::teleop::supervisor::Event::Shutdown, ());
-    let _ = w.tracker.post(
-        crate::tracker::supervisor::Event::Shutdown,
-        crate::tracker::supervisor::TrackerInput::None,
-    );
-    let _ = w.view.post(
-        crate::view::Event::Shutdown,
-        crate::view::ViewInput::Nothing,
-    );
+    w.ask_to_end();
     let final_states = w
         .states
         .now()

@@ -93,6 +93,22 @@ pub struct Wired {
     pub taps: Taps,
 }
 
+impl Wired {
+    /// Ask each process to end through its own mailbox: the operator and
+    /// the cameras first, then the controller, and the world (the devices)
+    /// last, so that no controller cycle finds its devices gone.
+    pub fn ask_to_end(&self) {
+        let _ = self.operator.post(operator::Event::Shutdown, ());
+        let _ = self.grabber.post(grabber::Event::Shutdown, ());
+        let _ = self.teleop.post(TeleopEvent::Shutdown, ());
+        let _ = self
+            .tracker
+            .post(TrackerEvent::Shutdown, TrackerInput::None);
+        let _ = self.view.post(ViewEvent::Shutdown, ViewInput::Nothing);
+        let _ = self.world.post(world::Event::Shutdown, ());
+    }
+}
+
 /// Each supervisor's state, as it runs.
 pub struct States {
     pub teleop: BoardReader<TeleopState>,
@@ -173,7 +189,9 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     let bus = VirtualBus::new(rig_config.seed ^ 0xCA4);
     let sim = SimRig::new(rig_config.clone());
     let leg_mid = sim.master.arm.legs();
-    let mut io = WorkcellIo::new(&bus, rig.layout, leg_mid);
+    let mut faults = FaultSchedule::new(rig.faults.injections());
+    let mut io =
+        WorkcellIo::new(&bus, rig.layout, leg_mid).with_panics(faults.take_driver_panics());
     let flooded = Default::default();
     let mut probes = crate::faults::Probes::of(&bus, io.node(), &flooded);
     let sample_every = (1.0 / (VIEW_SAMPLE_HZ * teleop_config.period_s)).round() as u64;
@@ -207,7 +225,7 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     // 1 kHz timer; the hand on the master; the truth out.
     let devices = SimCanDevices::new(sim, vec![bus.attach()], rig.layout, leg_mid);
     let world_actions = WorldActions::new(devices, &bus, hand_in, truth_out, cell.tool_to_peg())
-        .with_faults(FaultSchedule::new(rig.faults.injections()));
+        .with_faults(faults);
     let mut process = Process::new(WORLD, world::Machine::new(world_actions), ())
         .timer(Timer::every(
             Duration::from_secs_f64(1.0 / rig_config.sample_rate_hz),

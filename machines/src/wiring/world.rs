@@ -80,8 +80,9 @@ impl WorldActions {
             self.hand_version = hand.version;
             self.put_hand(&hand.value);
         }
-        let t = self.devices.rig.time();
-        self.faults.apply_due(t, &self.bus, &mut self.devices);
+        // The faults starting by the end of this step shape its readings.
+        let end = self.devices.rig.time() + 1.0 / self.devices.rig.sample_rate_hz;
+        self.faults.apply_due(end, &self.bus, &mut self.devices);
         // The devices accept whatever arrives; the controller counts faults.
         let _ = self.devices.step();
         self.publish_truth();
@@ -156,8 +157,7 @@ mod tests {
         let mut teleop = WorkcellIo::new(&bus, Layout::Fd, leg_mid);
         let (mut hand_out, hand_in) = runtime::board(HandInput::default());
         let (truth_out, truth_in) = runtime::board(truth0());
-        let mut world =
-            WorldActions::new(devices, &bus, hand_in, truth_out, Isometry3::identity());
+        let mut world = WorldActions::new(devices, &bus, hand_in, truth_out, Isometry3::identity());
         assert_eq!(truth_in.get().t, 0.0);
         hand_out.publish(HandInput {
             offset: Vector3::new(0.01, 0.0, 0.0),

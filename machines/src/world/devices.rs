@@ -51,12 +51,17 @@ pub enum Injection {
     Buttons(Option<drivers::Buttons>),
     /// The devices' nodes misbehave (see [`drivers::faults::NodeFaults`]).
     Node(drivers::faults::NodeFaults),
+    /// The controller's CAN driver panics, once, in its exchange: a panic
+    /// in the teleop supervisor's action, which the runtime must catch.
+    DriverPanic,
 }
 
 impl Injection {
-    /// Apply to the devices' nodes and their bus.
+    /// Apply to the devices' nodes and their bus (the caller is the
+    /// controller's driver: [`Injection::DriverPanic`] panics here).
     pub fn apply(self, bus: &VirtualBus, devices: &mut SimCanDevices) {
         match self {
+            Injection::DriverPanic => panic!("{DRIVER_PANIC}"),
             Injection::Devices(f) => devices.rig.faults = f,
             Injection::Bus(f) => bus.set_faults(f),
             Injection::Buttons(b) => devices.buttons_override = b,
@@ -64,6 +69,9 @@ impl Injection {
         }
     }
 }
+
+/// What an injected driver panic says.
+pub const DRIVER_PANIC: &str = "injected fault: the controller's CAN driver panicked";
 
 /// Injections still to come, in time order: what the devices' side of a
 /// simulated rig applies as its clock reaches them.
@@ -81,6 +89,19 @@ impl FaultSchedule {
         }
     }
 
+    /// The controller's driver panics, taken out of the schedule: where the
+    /// devices run in a process of their own, the controller's end applies
+    /// these ([`DriverPanics`]).
+    pub fn take_driver_panics(&mut self) -> DriverPanics {
+        let (panics, rest) = std::mem::take(&mut self.pending)
+            .into_iter()
+            .partition(|(_, i)| *i == Injection::DriverPanic);
+        self.pending = rest;
+        DriverPanics {
+            at: panics.into_iter().map(|(t, _)| t).collect(),
+        }
+    }
+
     /// Apply every injection due at `t` (s).
     pub fn apply_due(&mut self, t: f64, bus: &VirtualBus, devices: &mut SimCanDevices) {
         // The rig's clock sums its periods: allow for the rounding.
@@ -91,6 +112,22 @@ impl FaultSchedule {
             .count();
         for (_, inj) in self.pending.drain(..due) {
             inj.apply(bus, devices);
+        }
+    }
+}
+
+/// When the controller's CAN driver panics (s, in time order).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DriverPanics {
+    at: Vec<f64>,
+}
+
+impl DriverPanics {
+    /// Panic if one is due at `t` (s).
+    pub fn check(&mut self, t: f64) {
+        if self.at.first().is_some_and(|&at| at <= t + 1e-9) {
+            self.at.remove(0);
+            panic!("{DRIVER_PANIC}");
         }
     }
 }

@@ -11,6 +11,7 @@
 //! truth.
 
 use crate::teleop::io::RigIo;
+use crate::world::devices::DriverPanics;
 use drivers::can::{BusError, CanLink, Layout, LinkEvent, VirtualBus, VirtualNode};
 use nalgebra::{Isometry3, Vector3, Vector6};
 
@@ -46,6 +47,7 @@ pub struct Truth {
 pub struct WorkcellIo {
     bus: VirtualBus,
     link: CanLink<VirtualNode>,
+    panics: DriverPanics,
 }
 
 impl WorkcellIo {
@@ -55,7 +57,14 @@ impl WorkcellIo {
         WorkcellIo {
             bus: bus.clone(),
             link: CanLink::single(bus.attach(), layout, leg_mid),
+            panics: DriverPanics::default(),
         }
+    }
+
+    /// Panic in the exchange at these times (injected faults).
+    pub fn with_panics(mut self, panics: DriverPanics) -> Self {
+        self.panics = panics;
+        self
     }
 
     /// The controller's node on the bus (for the link accounting).
@@ -66,6 +75,7 @@ impl WorkcellIo {
 
 impl RigIo for WorkcellIo {
     fn exchange(&mut self) -> Vec<LinkEvent> {
+        self.panics.check(self.time());
         let mut events = self.link.receive(self.time());
         if let Err(e) = self.link.begin_cycle() {
             events.push(LinkEvent::Bus(BusError::Io(e.to_string())));
