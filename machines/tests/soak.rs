@@ -1,8 +1,9 @@
 //! The soak's short form: a few simulated minutes of the whole rig (cameras
 //! at 25 Hz) lose no CAN frame, event or frame
 //! set, keep memory bounded after the warm-up, and every supervisor's trace
-//! replays to the same states through fsm-lang's interpreter. `rig soak
-//! --hours 1` runs the hour.
+//! replays to the same states through fsm-lang's interpreter, while the
+//! model operator does the task again and again. `rig soak --hours 1` runs
+//! the hour.
 
 use machines::soak::{self, Soak};
 
@@ -31,9 +32,11 @@ fn a_few_simulated_minutes_lose_nothing_and_replay_to_the_same_states() {
         assert_eq!(p.divergence, None, "{}", p.process);
     }
     assert!(
-        r.operator_done_s.is_some(),
-        "the operator finished the task"
+        r.tasks_done >= 5,
+        "the operator repeats the task: {} done",
+        r.tasks_done
     );
+    assert_eq!(r.safe_holds, 0, "no fault is injected");
     assert!(
         r.rss_growth_kb < r.rss_bound_kb,
         "grew {} kB, bound {} kB",

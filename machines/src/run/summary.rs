@@ -252,6 +252,8 @@ pub fn phase_name(phase: Phase) -> &'static str {
         Phase::Align => "align",
         Phase::Insert => "insert",
         Phase::Done => "done",
+        Phase::Extract => "extract",
+        Phase::Return => "return",
     }
 }
 

@@ -10,9 +10,9 @@
 //!
 //! The cameras run at the task's 25 Hz (the rendering is the run's cost; at
 //! 5 Hz the tracker cannot follow the operator's reach and loses the peg);
-//! the model operator inserts the peg, lets go of the
-//! deadman and watches while the supervisors keep running (it does the task
-//! once: a repeating task is not built yet).
+//! the model operator inserts the peg, lets go of the deadman,
+//! rests for [`Soak::rest_s`], pulls the peg out, carries it back and does
+//! the task again, for as long as the soak lasts.
 
 pub mod replay;
 
@@ -34,6 +34,8 @@ pub struct Soak {
     pub chunk_s: f64,
     /// Memory growth is measured from this simulated time on (s).
     pub warmup_s: f64,
+    /// The operator's rest, deadman released, between two tasks (s).
+    pub rest_s: f64,
 }
 
 impl Default for Soak {
@@ -44,6 +46,7 @@ impl Default for Soak {
             camera_hz: 25.0,
             chunk_s: 1.0,
             warmup_s: 60.0,
+            rest_s: 1.0,
         }
     }
 }
@@ -64,6 +67,8 @@ pub struct SoakReport {
     pub wall_s: f64,
     pub teleop_cycles: u64,
     pub state_changes: u64,
+    /// Times a supervisor entered Safe-Hold (none is injected: 0).
+    pub safe_holds: u64,
     pub accounting: Accounting,
     /// Resident memory (kB) sampled every chunk: (simulated s, kB).
     pub rss_kb: Vec<(f64, u64)>,
@@ -76,6 +81,8 @@ pub struct SoakReport {
     pub replays: Vec<Replayed>,
     pub final_states: Vec<(String, String)>,
     pub operator_done_s: Option<f64>,
+    /// Tasks the operator finished.
+    pub tasks_done: u32,
 }
 
 /// Bytes the rig's logs keep per teleop cycle: a cycle time (one f64) and a
@@ -107,6 +114,10 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
         // A chunk's records and then some (about 2100 a simulated second):
         // the replay reads them every chunk.
         trace_capacity: 1 << 13,
+        operator: view::model_operator::OperatorConfig {
+            repeat_after_s: Some(soak.rest_s),
+            ..WholeRig::default().operator
+        },
         ..WholeRig::default()
     };
     let processes = [TELEOP, WORLD, TRACKER, VIEW, GRABBER, OPERATOR];
@@ -120,6 +131,7 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
     let mut seen = 0u64;
     let mut dispatches = Dispatches::default();
     let mut state_changes = 0u64;
+    let mut safe_holds = 0u64;
     let mut teleop_cycles = 0u64;
     let mut drain = |tracer: &runtime::Tracer| -> Result<(), String> {
         let total = tracer.total();
@@ -135,7 +147,9 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
         let new = &ring[ring.len() - fresh..];
         for r in new {
             dispatches.count(r);
-            state_changes += u64::from(r.from.as_deref().is_some_and(|f| f != &*r.to));
+            let changed = r.from.as_deref().is_some_and(|f| f != &*r.to);
+            state_changes += u64::from(changed);
+            safe_holds += u64::from(changed && &*r.to == "Safe-Hold");
             teleop_cycles += u64::from(
                 r.chain == 0 && &*r.process == TELEOP && r.event.as_deref() == Some("Tick"),
             );
@@ -188,6 +202,7 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
         wall_s: started.elapsed().as_secs_f64(),
         teleop_cycles,
         state_changes,
+        safe_holds,
         accounting,
         rss_kb: rss,
         rss_growth_kb,
@@ -206,14 +221,16 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
             .collect(),
         final_states,
         operator_done_s: w.status.get().done_at,
+        tasks_done: w.status.get().tasks_done,
     })
 }
 
 /// The report as text.
 pub fn text(r: &SoakReport) -> String {
     let mut out = format!(
-        "soak: {:.0} s simulated in {:.1} s wall, {} teleop cycles, {} state changes\n",
-        r.seconds, r.wall_s, r.teleop_cycles, r.state_changes
+        "soak: {:.0} s simulated in {:.1} s wall, {} teleop cycles, {} state changes, \
+         {} tasks done, {} safe holds\n",
+        r.seconds, r.wall_s, r.teleop_cycles, r.state_changes, r.tasks_done, r.safe_holds
     );
     out.push_str(&crate::faults::table::links_markdown(&r.accounting));
     out.push_str(&format!(
@@ -240,7 +257,7 @@ pub fn text(r: &SoakReport) -> String {
         }
     }
     out.push_str(&format!(
-        "final states: {}\noperator done at: {}\n",
+        "final states: {}\noperator first done at: {}\n",
         r.final_states
             .iter()
             .map(|(p, s)| format!("{p} {s}"))

@@ -64,8 +64,10 @@ pub struct OperatorStatus {
     pub t: f64,
     /// The task's phase, once the task has started.
     pub phase: Option<Phase>,
-    /// When the operator judged the task done (s).
+    /// When the operator first judged the task done (s).
     pub done_at: Option<f64>,
+    /// Tasks done so far (more than one when the task repeats).
+    pub tasks_done: u32,
     pub gain: Option<f64>,
     pub noise_m: Option<f64>,
 }
@@ -149,6 +151,7 @@ impl OperatorActions {
             t,
             phase: Some(phase),
             done_at: old.done_at.or((phase == Phase::Done).then_some(t)),
+            tasks_done: self.model.tasks_done(),
             gain: self.model.gain(),
             noise_m: self.model.noise_estimate(),
         });

@@ -375,7 +375,8 @@ fn trial(
             Phase::Ballistic => phase_s[0] += dt,
             Phase::Align => phase_s[1] += dt,
             Phase::Insert => phase_s[2] += dt,
-            Phase::Done => {}
+            // The experiment's operator does the task once.
+            Phase::Done | Phase::Extract | Phase::Return => {}
         }
         if command.deadman {
             let hand = slave.step(&coords(&command.hand, &r0));

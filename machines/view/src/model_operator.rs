@@ -52,6 +52,15 @@
 //!   again; once the peg is seen at depth the task is done;
 //! - [`Phase::Done`]: the hand holds still and the deadman is released.
 //!
+//! With [`OperatorConfig::repeat_after_s`] (the soak's repeating task) the
+//! operator rests that long, then presses the deadman again and goes on:
+//!
+//! - [`Phase::Extract`]: the reference rises along the hole's axis to the
+//!   hover point at the insertion speed, pulling the peg out;
+//! - [`Phase::Return`]: the reference carries the peg back to where it was
+//!   seen at the start, then the task begins again at [`Phase::Ballistic`]
+//!   (with the gain already learnt).
+//!
 //! The operator knows nothing of the true poses: only the displayed ones, its
 //! own hand (proprioception) and the hole's depth.
 
@@ -139,6 +148,9 @@ pub struct OperatorConfig {
     /// hole's with this applied (identity: the frames of
     /// [`crate::peg_in_hole`], tip at the origin, `z` out of the hole).
     pub mating: Isometry3<f64>,
+    /// After a task, rest this long with the deadman released, then pull
+    /// the peg out, carry it back and do the task again, s; `None`: once.
+    pub repeat_after_s: Option<f64>,
 }
 
 impl Default for OperatorConfig {
@@ -173,6 +185,7 @@ impl Default for OperatorConfig {
             depth_tol_m: 4e-3,
             stuck_s: 0.6,
             mating: Isometry3::identity(),
+            repeat_after_s: None,
         }
     }
 }
@@ -184,6 +197,10 @@ pub enum Phase {
     Align,
     Insert,
     Done,
+    /// Pulling the peg out, after a rest (a repeating task only).
+    Extract,
+    /// Carrying the peg back to where it started (a repeating task only).
+    Return,
 }
 
 /// What the operator does with the master in one step.
@@ -328,6 +345,12 @@ pub struct ModelOperator {
     window: VecDeque<(f64, Coords)>,
     stuck_since: Option<f64>,
     last_seen: Option<(Isometry3<f64>, Isometry3<f64>)>,
+    /// Where the peg was seen at the first step (the repeating task's start).
+    start: Coords,
+    /// Tasks judged done so far.
+    tasks_done: u32,
+    /// The seen depth the peg is pulled out from (along the hole's axis, m).
+    extract_from: f64,
 }
 
 impl ModelOperator {
@@ -357,7 +380,15 @@ impl ModelOperator {
             window: VecDeque::new(),
             stuck_since: None,
             last_seen: None,
+            start: Coords::zeros(),
+            tasks_done: 0,
+            extract_from: 0.0,
         }
+    }
+
+    /// Tasks judged done so far (more than one only when repeating).
+    pub fn tasks_done(&self) -> u32 {
+        self.tasks_done
     }
 
     pub fn phase(&self) -> Phase {
@@ -497,6 +528,7 @@ impl ModelOperator {
             let start = Self::coords(&peg, &r0);
             self.arm = CriticallyDamped::new(self.config.plant_bandwidth_hz, self.dt, start);
             self.reference = start;
+            self.start = start;
         }
         self.time += self.dt;
         let y = Self::coords(&peg, &r0);
@@ -562,6 +594,7 @@ impl ModelOperator {
                 self.reference = approach(&self.reference, &goal, f64::INFINITY, step_r);
                 if let Some((m, se)) = self.judged(cfg.judge_s) {
                     if m[2] + cfg.confidence.max(0.0) * se[2] <= -(cfg.depth_m - cfg.depth_tol_m) {
+                        self.tasks_done += 1;
                         self.set_phase(Phase::Done);
                     } else if height < -cfg.push_m && m[2] > -cfg.push_m / 2.0 {
                         let since = *self.stuck_since.get_or_insert(self.time);
@@ -573,7 +606,38 @@ impl ModelOperator {
                     }
                 }
             }
-            Phase::Done => {}
+            Phase::Done => {
+                if cfg
+                    .repeat_after_s
+                    .is_some_and(|rest| self.time - self.phase_since >= rest)
+                {
+                    self.extract_from = rel[2];
+                    self.set_phase(Phase::Extract);
+                }
+            }
+            Phase::Extract => {
+                // Out the way it went in: up the hole's axis from the depth
+                // the peg is seen at, trimmed across the axis as inserting.
+                trimming = true;
+                trim_mask = Coords::new(1.0, 1.0, 0.0, 1.0, 1.0, 1.0);
+                let risen = cfg.insert_speed_m_s * (self.time - self.phase_since);
+                let height = (self.extract_from + risen).min(cfg.hover_m);
+                let goal = Self::goal(&hole, height, &r0);
+                self.reference = approach(&self.reference, &goal, f64::INFINITY, step_r);
+                let near = (y - hover).fixed_rows::<3>(0).norm() < cfg.near_m;
+                if height >= cfg.hover_m && near {
+                    self.set_phase(Phase::Return);
+                }
+            }
+            Phase::Return => {
+                let start = self.start;
+                self.reference = approach(&self.reference, &start, step_t, step_r);
+                let arrived = (self.reference - start).fixed_rows::<3>(0).norm() < 1e-9;
+                let near = (y - start).fixed_rows::<3>(0).norm() < cfg.near_m;
+                if arrived && near {
+                    self.set_phase(Phase::Ballistic);
+                }
+            }
         }
         let x = if self.phase == Phase::Done || self.gain.is_none() {
             // Holding still: the arm settles where it is commanded.
@@ -745,6 +809,48 @@ mod tests {
             peg = task.constrain(&(cmd.hand * grasp));
         }
         (phases, task.seated(&peg), op.time())
+    }
+
+    #[test]
+    fn a_repeating_operator_pulls_the_peg_out_carries_it_back_and_inserts_it_again() {
+        let hole = Isometry3::translation(0.4, 0.1, 0.0);
+        let grasp = Isometry3::translation(0.0, 0.0, -0.1);
+        let start_peg = Isometry3::translation(0.3, -0.1, 0.2);
+        let mut task = PegInHole::new(hole, HoleGeometry::default());
+        let config = OperatorConfig {
+            repeat_after_s: Some(0.5),
+            ..OperatorConfig::default()
+        };
+        let mut op = ModelOperator::new(config, 3, start_peg * grasp.inverse());
+        let mut peg = start_peg;
+        let mut phases = vec![Phase::Ballistic];
+        let mut deepest_after_extract = f64::INFINITY;
+        while op.tasks_done() < 2 && op.time() < 60.0 {
+            let cmd = op.step(&peg, &hole);
+            if phases.last() != Some(&cmd.phase) {
+                phases.push(cmd.phase);
+            }
+            // The deadman is released only while resting.
+            assert_eq!(cmd.deadman, cmd.phase != Phase::Done, "{:?}", cmd.phase);
+            if cmd.deadman {
+                peg = task.constrain(&(cmd.hand * grasp));
+            }
+            if cmd.phase == Phase::Return {
+                deepest_after_extract = deepest_after_extract.min(peg.translation.z);
+            }
+        }
+        use Phase::*;
+        assert_eq!(
+            phases[..9],
+            [
+                Ballistic, Align, Insert, Done, Extract, Return, Ballistic, Align, Insert
+            ],
+            "{phases:?}"
+        );
+        assert_eq!(op.tasks_done(), 2, "{phases:?}");
+        assert!(task.seated(&peg));
+        // Carried back out of the hole: above the mouth all the way.
+        assert!(deepest_after_extract > 0.0, "{deepest_after_extract}");
     }
 
     #[test]
