@@ -397,10 +397,18 @@ fn finish(
 ) -> Result<(), String> {
     let figures = summary::Figures::of(outcome);
     print!("{}", summary::text(&figures, &outcome.state_changes));
-    if let Some(plan) = faults.filter(|p| !p.is_empty()) {
-        print!("{}", machines::faults::table::summary(plan, outcome));
+    let fault_table = faults
+        .filter(|p| !p.is_empty())
+        .map(|plan| machines::faults::table::summary(plan, outcome));
+    if let Some(table) = &fault_table {
+        print!("{table}");
     }
     report::write(outcome, &figures, &args.report)?;
+    if let Some(table) = &fault_table {
+        let path = args.report.join("faults.md");
+        std::fs::write(&path, table.trim_start())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
     if let Some(path) = &args.can_log {
         let text = drivers::can::candump::format_log(&outcome.can_log);
         std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;

@@ -128,6 +128,31 @@ fn the_config_file_runs_the_whole_rig_or_the_teleop_controller() {
 }
 
 #[test]
+fn with_faults_the_summary_and_the_report_carry_the_fault_table() {
+    let dir = scratch("faults");
+    let report = dir.join("report");
+    let o = rig(&[
+        "--headless",
+        "--task-limit",
+        "1.5",
+        "--fault",
+        "sensor-spike:200@1s",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let row = "| `sensor-spike:200@1s` | teleop: Safe-Hold | teleop: Position-Force -> Safe-Hold (Force-Limit) |";
+    assert!(stdout(&o).contains(row), "{}", stdout(&o));
+    let table = std::fs::read_to_string(report.join("faults.md")).expect("faults.md written");
+    assert!(table.contains(row), "{table}");
+    assert!(table.contains("unexplained losses: 0"), "{table}");
+
+    let bad = rig(&["--headless", "--fault", "can-loss:2"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+    assert!(stderr(&bad).contains("can-loss:2"), "{}", stderr(&bad));
+}
+
+#[test]
 fn progress_in_a_log_is_plain_lines() {
     let dir = scratch("progress");
     let o = rig(&[

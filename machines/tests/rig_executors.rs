@@ -69,7 +69,12 @@ fn on_threads_the_rig_inserts_the_peg_through_the_same_states_as_on_sim() {
     let sim = run(ExecutorKind::Sim);
     let threads = run(ExecutorKind::Threads);
     assert!(sim.inserted(), "sim: the peg was not inserted");
-    assert!(threads.inserted(), "threads: the peg was not inserted");
+    assert!(
+        threads.inserted(),
+        "threads: the peg was not inserted; faults {:?}, state changes:\n{}",
+        threads.faults,
+        machines::run::summary::state_change_lines(&threads.state_changes).join("\n")
+    );
     assert_eq!(threads.executor, "threads");
     assert!(
         threads.realtime.is_some(),

@@ -18,7 +18,7 @@ pub mod replay;
 
 use crate::faults::account::{self, Accounting, Dispatches};
 use crate::run::whole_rig::WholeRig;
-use crate::wiring::{self, GRABBER, OPERATOR, TELEOP, TRACKER, VIEW, WORLD};
+use crate::wiring::{self, GRABBER, OPERATOR, TELEOP, TRACKER, VIEW};
 use runtime::{ExecutorKind, StopMode};
 use std::time::{Duration, Instant};
 
@@ -111,7 +111,7 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
         seed: soak.seed,
         limit_s: soak.seconds,
         camera_hz: soak.camera_hz,
-        // A chunk's records and then some (about 2100 a simulated second):
+        // A chunk's records and then some (about 1100 a simulated second):
         // the replay reads them every chunk.
         trace_capacity: 1 << 13,
         operator: view::model_operator::OperatorConfig {
@@ -120,7 +120,7 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
         },
         ..WholeRig::default()
     };
-    let processes = [TELEOP, WORLD, TRACKER, VIEW, GRABBER, OPERATOR];
+    let processes = [TELEOP, TRACKER, VIEW, GRABBER, OPERATOR];
     let dialogs = processes
         .iter()
         .map(|p| replay::dialog(p))

@@ -168,7 +168,6 @@ pub fn dialog(process: &str) -> Result<Machine, String> {
         crate::wiring::VIEW => ("view.fsm", include_bytes!("../../fsm/view.fsm")),
         crate::wiring::GRABBER => ("grabber.fsm", include_bytes!("../../fsm/grabber.fsm")),
         crate::wiring::OPERATOR => ("operator.fsm", include_bytes!("../../fsm/operator.fsm")),
-        crate::wiring::WORLD => ("world.fsm", include_bytes!("../../fsm/world.fsm")),
         other => return Err(format!("no dialog for process `{other}`")),
     };
     fsm_lang::compile(file, text)

@@ -226,13 +226,17 @@ pub fn build(rig: &WholeRig, kind: ExecutorKind) -> Result<Wired, String> {
     let devices = SimCanDevices::new(sim, vec![bus.attach()], rig.layout, leg_mid);
     let world_actions = WorldActions::new(devices, &bus, hand_in, truth_out, cell.tool_to_peg())
         .with_faults(faults);
-    let mut process = Process::new(WORLD, world::Machine::new(world_actions), ())
-        .timer(Timer::every(
+    // Untraced: the world is the simulation, not a supervisor (one state,
+    // one event, a thousand records a second), and on `Threads` its
+    // real-time thread must not wait on the trace's lock, which the
+    // ordinary threads hold too (a preempted holder would stall the
+    // devices and teleop would see them silent).
+    let mut process =
+        Process::new(WORLD, world::Machine::new(world_actions), ()).timer(Timer::every(
             Duration::from_secs_f64(1.0 / rig_config.sample_rate_hz),
             world::Event::Step,
             (),
-        ))
-        .tracer(&tracer);
+        ));
     if threads {
         // The devices answer every cycle, as real ones do: the world is as
         // real-time as the controller it serves (or neither is).

@@ -617,9 +617,8 @@ impl ModelOperator {
             }
             Phase::Extract => {
                 // Out the way it went in: up the hole's axis from the depth
-                // the peg is seen at, trimmed across the axis as inserting.
-                trimming = true;
-                trim_mask = Coords::new(1.0, 1.0, 0.0, 1.0, 1.0, 1.0);
+                // the peg is seen at. No trim: the hole holds the peg, and
+                // an error across the axis would only wind the trim up.
                 let risen = cfg.insert_speed_m_s * (self.time - self.phase_since);
                 let height = (self.extract_from + risen).min(cfg.hover_m);
                 let goal = Self::goal(&hole, height, &r0);
