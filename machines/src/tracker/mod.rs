@@ -33,7 +33,8 @@
 //!   its estimate (coloured by its lock state), the control points and the
 //!   edges they found ([`overlay`]).
 //! - a progress bar on stderr when it is a terminal, else a plain line every
-//!   tenth of the run (`--quiet`: neither).
+//!   few seconds (`--quiet`: neither), as every run of the rig shows it
+//!   ([`crate::run::terminal::RunProgress`]), with each object's lock state.
 //!
 //! Refused with a message naming the file: images whose size differs from
 //! the camera file's, fewer `--init` poses than models, a `.cao` model with
@@ -63,11 +64,11 @@
 //!
 //! [`run`] returns a [`TrackSummary`]; the binary prints it.
 
+use crate::run::terminal::RunProgress;
 use clap::Args;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
 pub mod overlay;
-mod progress;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -393,7 +394,11 @@ pub fn run(args: &TrackArgs) -> Result<TrackSummary, String> {
     }
     let mut reports = Vec::with_capacity(sequence.len());
     let mut times = Vec::with_capacity(sequence.len());
-    let mut progress = progress::Progress::new(sequence.len(), args.quiet);
+    let mut progress = if args.quiet {
+        RunProgress::Quiet
+    } else {
+        RunProgress::new(sequence.len() as u64, "frames")
+    };
     loop {
         let k = reports.len();
         let time = match args.time {
@@ -430,7 +435,7 @@ pub fn run(args: &TrackArgs) -> Result<TrackSummary, String> {
         if let Some(dir) = &args.overlay {
             overlay::write_frame(dir, k, &tracker, &views)?;
         }
-        progress.frame(&report);
+        progress.set(k as u64 + 1, || lock_states(&report));
         reports.push(report);
         times.push(time);
     }
@@ -501,3 +506,20 @@ fn summarise(models: &[PathBuf], cameras: usize, reports: &[FrameReport]) -> Tra
 mod tests;
 
 pub mod supervisor;
+
+/// `peg Locked, hole Degraded`.
+fn lock_states(report: &FrameReport) -> String {
+    report
+        .objects
+        .iter()
+        .map(|o| {
+            let s = match o.lock {
+                tracking::lock::LockState::Locked => "Locked",
+                tracking::lock::LockState::Degraded => "Degraded",
+                tracking::lock::LockState::Lost => "Lost",
+            };
+            format!("{} {s}", o.name)
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
