@@ -179,14 +179,7 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
         k += 1;
     }
 
-    w.ask_to_end();
-    let final_states: Vec<(String, String)> = w
-        .states
-        .now()
-        .into_iter()
-        .map(|(p, s)| (p.to_string(), s))
-        .collect();
-    w.executor.settle();
+    let final_states = w.end();
     let seconds = w.executor.now().as_secs_f64();
     let executor = w.executor.kind().name();
     let _ = w.executor.shutdown(StopMode::Drain);

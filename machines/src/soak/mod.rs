@@ -173,14 +173,7 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
         }
         progress(t);
     }
-    w.ask_to_end();
-    let final_states = w
-        .states
-        .now()
-        .into_iter()
-        .map(|(p, s)| (p.to_string(), s))
-        .collect();
-    w.executor.settle();
+    let final_states = w.end();
     let _ = w.executor.shutdown(StopMode::Drain);
     drain(&w.tracer)?;
     let handback = w

@@ -94,10 +94,24 @@ pub struct Wired {
 }
 
 impl Wired {
+    /// End the run: ask every process to end, take each supervisor's state
+    /// as the run left it, and let the executor settle (then shut it down).
+    pub fn end(&mut self) -> Vec<(String, String)> {
+        self.ask_to_end();
+        let states = self
+            .states
+            .now()
+            .into_iter()
+            .map(|(p, s)| (p.to_string(), s))
+            .collect();
+        self.executor.settle();
+        states
+    }
+
     /// Ask each process to end through its own mailbox: the operator and
     /// the cameras first, then the controller, and the world (the devices)
     /// last, so that no controller cycle finds its devices gone.
-    pub fn ask_to_end(&self) {
+    fn ask_to_end(&self) {
         let _ = self.operator.post(operator::Event::Shutdown, ());
         let _ = self.grabber.post(grabber::Event::Shutdown, ());
         let _ = self.teleop.post(TeleopEvent::Shutdown, ());
