@@ -197,6 +197,23 @@ mod tests {
         assert!(ObservationsFile::parse("{\"cameras\": [], \"pointz\": []}").is_err());
     }
 
+    /// Found by the `observations` fuzz target: a coordinate with many
+    /// digits read one unit in the last place off (serde_json's fast float
+    /// parsing), so the file written back read as another file.
+    #[test]
+    fn a_long_coordinate_is_read_exactly_and_writes_back_to_itself() {
+        let long = "407777777777777777777777774444444444444444444444444444444444444444444444444444444444444444444444777777777777777777777777777777777777777770.0";
+        let text = format!(
+            r#"{{"cameras": [{{"name": "cam0", "width": 768, "height": 576}}],
+                "points": [{{"world": [0.4, 0.1, -0.2], "images": [[{long}, 300.1]]}}]}}"#
+        );
+        let f = ObservationsFile::parse(&text).unwrap();
+        let u = f.points[0].images[0].unwrap()[0];
+        assert_eq!(u, long.parse::<f64>().unwrap(), "correctly rounded");
+        let written = serde_json::to_string(&f).unwrap();
+        assert_eq!(ObservationsFile::parse(&written).unwrap(), f);
+    }
+
     fn one_point(extra: &str, point: &str) -> Result<CalibrationData, String> {
         let text = format!(
             r#"{{"cameras": [{{"name": "c", "width": 768, "height": 576}}]{extra},
