@@ -133,7 +133,8 @@ fn is_background(p: [u8; 3]) -> bool {
     p.iter().zip(BACKGROUND).all(|(a, b)| a.abs_diff(b) <= 3)
 }
 
-fn shoot(chromium: &std::path::Path, url: &str, tmp: &TempDir, tag: &str) -> Shot {
+/// `budget_ms`: the virtual time Chromium gives the page before the shot.
+fn shoot(chromium: &std::path::Path, url: &str, tmp: &TempDir, tag: &str, budget_ms: u32) -> Shot {
     let png = tmp.path().join(format!("{tag}.png"));
     let profile = TempDir::new(&format!("chromium-{tag}"));
     let child = Command::new(chromium)
@@ -150,7 +151,7 @@ fn shoot(chromium: &std::path::Path, url: &str, tmp: &TempDir, tag: &str) -> Sho
         ])
         .arg(format!("--user-data-dir={}", profile.path().display()))
         .arg(format!("--window-size={},{}", WINDOW.0, WINDOW.1))
-        .arg("--virtual-time-budget=2000")
+        .arg(format!("--virtual-time-budget={budget_ms}"))
         .arg(format!("--screenshot={}", png.display()))
         .arg("--dump-dom")
         .arg(url)
@@ -201,7 +202,7 @@ fn shot_showing(
 /// A shot of a page that has had an update and for which `ready` holds.
 /// Headless Chromium takes its screenshot when virtual time runs out, which
 /// on a loaded machine can come before the stream's first update: then it
-/// is asked again.
+/// is asked again, with more time each try.
 fn shot_where(
     chromium: &std::path::Path,
     url: &str,
@@ -210,8 +211,9 @@ fn shot_where(
     ready: impl Fn(&Shot) -> bool,
 ) -> Shot {
     let mut last = None;
-    for attempt in 0..3 {
-        let shot = shoot(chromium, url, tmp, &format!("{tag}-{attempt}"));
+    for attempt in 0..5 {
+        let budget_ms = 2000 * (attempt + 1);
+        let shot = shoot(chromium, url, tmp, &format!("{tag}-{attempt}"), budget_ms);
         let updates: u64 = shot
             .attr("updates")
             .and_then(|u| u.parse().ok())
