@@ -258,13 +258,7 @@ impl BundleProblem {
                 a[(i, i)] *= damping;
             }
             let chol = a.cholesky()?;
-            ln_det += 2.0
-                * chol
-                    .l_dirty()
-                    .diagonal()
-                    .iter()
-                    .map(|v| v.ln())
-                    .sum::<f64>();
+            ln_det += crate::dense::ln_det_of(&chol);
             blocks.push(chol);
         }
         if !self.adjusts_points() {
@@ -349,13 +343,7 @@ impl BundleProblem {
                 c[(k, k)] *= damping;
             }
             let chol = c.cholesky()?;
-            ln_det += 2.0
-                * chol
-                    .l_dirty()
-                    .diagonal()
-                    .iter()
-                    .map(|v| v.ln())
-                    .sum::<f64>();
+            ln_det += crate::dense::ln_det_of(&chol);
             let bi = h.view((0, nc + 3 * i), (nc, 3)).clone_owned();
             // B_i C_i^-1, via C_i^-1 B_i^T.
             let cinv_bt = chol.solve(&bi.transpose());

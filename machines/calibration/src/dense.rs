@@ -10,7 +10,7 @@
 //! The algorithm is the textbook right-looking one (Golub and Van Loan,
 //! section 4.2.9); results agree with `nalgebra::Cholesky` to rounding.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{Cholesky, Const, DMatrix, DVector};
 
 /// Panel width: large enough that the trailing products dominate.
 pub const BLOCK: usize = 48;
@@ -104,6 +104,17 @@ impl BlockedCholesky {
         out.gemm(1.0, &li.transpose(), &li, 0.0);
         Some(out)
     }
+}
+
+/// `ln det A = 2 sum ln L_ii` of a fixed-size factor (a point's 3 x 3, a
+/// camera's 10 x 10 block).
+pub fn ln_det_of<const N: usize>(chol: &Cholesky<f64, Const<N>>) -> f64 {
+    2.0 * chol
+        .l_dirty()
+        .diagonal()
+        .iter()
+        .map(|v| v.ln())
+        .sum::<f64>()
 }
 
 #[cfg(test)]

@@ -211,13 +211,7 @@ impl WorldPrior {
                 let mut info = Vec::with_capacity(blocks.len());
                 for b in blocks.iter().take(points.len()) {
                     let chol = b.cholesky().ok_or(not_pd.clone())?;
-                    ln_det += 2.0
-                        * chol
-                            .l_dirty()
-                            .diagonal()
-                            .iter()
-                            .map(|v| v.ln())
-                            .sum::<f64>();
+                    ln_det += crate::dense::ln_det_of(&chol);
                     info.push(chol.inverse());
                 }
                 Ok(Some(WorldPrior {

@@ -33,6 +33,16 @@ pub struct TeleopHandback {
     pub link: LinkCounters,
 }
 
+impl TeleopHandback {
+    /// What the teleop machine left in `slot` when it shut down.
+    pub fn take(slot: &Mutex<Option<TeleopHandback>>) -> Result<TeleopHandback, String> {
+        slot.lock()
+            .map_err(|_| "the teleop log was poisoned".to_string())?
+            .take()
+            .ok_or_else(|| "the teleop machine did not hand back its log".to_string())
+    }
+}
+
 /// Wall-clock time of each cycle (microseconds), per supervisor.
 #[derive(Debug, Clone, Default)]
 pub struct CycleTimes {

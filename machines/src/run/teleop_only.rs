@@ -275,11 +275,7 @@ fn drive<IO: RigIo + 'static>(
     let wall_s = started.elapsed().as_secs_f64();
     let metrics = address.metrics();
     let trace = tracer.records_of(TELEOP);
-    let handed = handback
-        .lock()
-        .map_err(|_| "the teleop log was poisoned".to_string())?
-        .take()
-        .ok_or("the teleop machine did not report its log")?;
+    let handed = TeleopHandback::take(&handback)?;
     let teleop_cycle_us = times
         .lock()
         .map_err(|_| "the cycle times were poisoned".to_string())?

@@ -194,12 +194,7 @@ pub fn run(rig: &WholeRig, mut observe: impl FnMut(&Progress<'_>)) -> Result<Out
     let wall_s = started.elapsed().as_secs_f64();
 
     let trace = w.tracer.records();
-    let handback = w
-        .handback
-        .lock()
-        .map_err(|_| "the teleop log was poisoned".to_string())?
-        .take()
-        .ok_or("the teleop machine did not hand back its log")?;
+    let handback = crate::run::hooks::TeleopHandback::take(&w.handback)?;
     let times = w
         .times
         .lock()

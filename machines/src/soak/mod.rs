@@ -176,12 +176,7 @@ pub fn run(soak: &Soak, mut progress: impl FnMut(f64)) -> Result<SoakReport, Str
     let final_states = w.end();
     let _ = w.executor.shutdown(StopMode::Drain);
     drain(&w.tracer)?;
-    let handback = w
-        .handback
-        .lock()
-        .map_err(|_| "the teleop log was poisoned".to_string())?
-        .take()
-        .ok_or("the teleop machine did not hand back its log")?;
+    let handback = crate::run::hooks::TeleopHandback::take(&w.handback)?;
     let accounting = account::counted(&w.probes, &dispatches, &handback.link);
     let after_warmup = rss.iter().find(|(at, _)| *at >= soak.warmup_s).copied();
     let rss_growth_kb = match (after_warmup, rss.last()) {
