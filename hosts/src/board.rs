@@ -20,9 +20,8 @@ use runtime::{BoardReader, BoardWriter, Stamped, board};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use zenoh::Wait;
-use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::pubsub::Subscriber;
 use zenoh::qos::CongestionControl;
-use zenoh::query::Queryable;
 
 use crate::error::HostError;
 use crate::host::{Host, lock};
@@ -33,28 +32,16 @@ fn transport(e: zenoh::Error) -> HostError {
     HostError::Transport(e.to_string())
 }
 
-/// The writer of a board that other hosts can import.
+/// The writer of a board that other hosts can import: a mirrored
+/// [`BoardWriter`] (see [`Host::mirror_board`]).
 pub struct BoardExport<T> {
     writer: BoardWriter<T>,
-    version: u64,
-    publisher: Publisher<'static>,
-    latest: Arc<Mutex<Option<Vec<u8>>>>,
-    _queryable: Queryable<()>,
 }
 
-impl<T: Serialize> BoardExport<T> {
+impl<T> BoardExport<T> {
     /// Publish `value` here and to every importing host; its version.
     pub fn publish(&mut self, value: T) -> Result<u64, HostError> {
-        let version = self.version + 1;
-        let bytes = serde_json::to_vec(&BoardUpdate {
-            version,
-            value: &value,
-        })
-        .map_err(|e| HostError::Transport(format!("cannot encode board value: {e}")))?;
-        *lock(&self.latest) = Some(bytes.clone());
-        self.publisher.put(bytes).wait().map_err(transport)?;
-        self.version = self.writer.publish(value);
-        Ok(self.version)
+        Ok(self.writer.publish(value))
     }
 
     /// A local reader of the board.
@@ -126,7 +113,24 @@ impl Host {
         writer: BoardWriter<T>,
     ) -> Result<BoardExport<T>, HostError>
     where
-        T: Serialize,
+        T: Serialize + 'static,
+    {
+        Ok(BoardExport {
+            writer: self.mirror_board(key, writer)?,
+        })
+    }
+
+    /// `writer` with every publish also sent to the hosts that import
+    /// `key`: the process that writes the board keeps an ordinary
+    /// [`BoardWriter`]. A value that cannot be sent is logged and counted
+    /// by the importers as missing versions; the writer never blocks.
+    pub fn mirror_board<T>(
+        &self,
+        key: &str,
+        writer: BoardWriter<T>,
+    ) -> Result<BoardWriter<T>, HostError>
+    where
+        T: Serialize + 'static,
     {
         check_board_key(key)?;
         let key = self.inner.keys.board(key);
@@ -140,7 +144,7 @@ impl Host {
         let latest: Arc<Mutex<Option<Vec<u8>>>> = Arc::default();
         let answer = latest.clone();
         let queryable = session
-            .declare_queryable(key)
+            .declare_queryable(key.clone())
             .callback(move |query| {
                 if let Some(bytes) = lock(&answer).clone() {
                     let _ = query.reply(query.key_expr().clone(), bytes).wait();
@@ -148,13 +152,18 @@ impl Host {
             })
             .wait()
             .map_err(transport)?;
-        Ok(BoardExport {
-            version: writer.reader().version(),
-            writer,
-            publisher,
-            latest,
-            _queryable: queryable,
-        })
+        Ok(writer.mirrored(Box::new(move |version, value: &T| {
+            // Declared for as long as the writer lives.
+            let _answers = &queryable;
+            let bytes = match serde_json::to_vec(&BoardUpdate { version, value }) {
+                Ok(bytes) => bytes,
+                Err(e) => return tracing::warn!(%key, "cannot encode board value: {e}"),
+            };
+            *lock(&latest) = Some(bytes.clone());
+            if let Err(e) = publisher.put(bytes).wait() {
+                tracing::warn!(%key, "board update not sent: {e}");
+            }
+        })))
     }
 
     /// Import the board exported under `key`, starting from `initial` until

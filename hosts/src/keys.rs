@@ -6,6 +6,7 @@
 //! | `P/manifest/ROLE`                     | queryable: that host's full manifest   |
 //! | `P/board/KEY`                         | board updates; queryable: latest value |
 //! | `P/mail/ROLE/PROCESS`                 | posts (put) and requests (get)         |
+//! | `P/stream/KEY`                        | stream messages, every one delivered   |
 //!
 //! The manifest digest rides in the liveliness key, so a host learns whether
 //! a newcomer agrees with it from the token alone and fetches the manifest
@@ -68,6 +69,10 @@ impl Keys {
 
     pub fn board(&self, key: &str) -> String {
         format!("{}/board/{key}", self.prefix)
+    }
+
+    pub fn stream(&self, key: &str) -> String {
+        format!("{}/stream/{key}", self.prefix)
     }
 
     pub fn mail(&self, role: &str, process: &str) -> String {

@@ -16,6 +16,9 @@
 //!   differs is refused with a message naming the file, a second host for a
 //!   role is refused, an unknown role or an unreachable endpoint is an error
 //!   within the configured timeouts (about a second), never a hang;
+//! - **streams** ([`Host::stream_out`], [`Host::stream_in`]): ordered
+//!   messages under a key, none dropped (the CAN frames between the
+//!   controller and devices on another host);
 //! - **liveliness** ([`PeerEvent`]): zenoh liveliness tokens tell every host
 //!   when another joins or disappears; a killed host is reported as soon as
 //!   its TCP links close (measured by the tests well under 100 ms);
@@ -65,6 +68,8 @@ mod board;
 mod host;
 #[cfg(feature = "zenoh")]
 mod mail;
+#[cfg(feature = "zenoh")]
+mod stream;
 
 pub use config::{HostConfig, RIG_ROLES};
 pub use error::{HostError, MailError};
@@ -77,4 +82,5 @@ pub use {
     board::{BoardExport, BoardImport},
     host::{Host, PeerEvent},
     mail::Remote,
+    stream::{StreamIn, StreamOut},
 };

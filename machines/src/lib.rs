@@ -3,7 +3,8 @@
 //! binary drives.
 //!
 //! - [`teleop`], [`tracker`], [`view`], [`calibrate`]: the supervisors;
-//! - [`wiring`]: the rig's processes and links;
+//! - [`wiring`]: the rig's processes and links; [`dialogs`]: their `.fsm`
+//!   files as compiled in;
 //! - [`world`]: the simulated side (workcell layout, operator, devices, truth);
 //! - [`run`]: the one runner, its outcome, summary, report and `rig.toml`;
 //! - [`faults`]: faults injected into the simulated drivers and cameras, and
@@ -13,6 +14,7 @@
 //!   impact, Bode) as pure functions and their plots.
 
 pub mod calibrate;
+pub mod dialogs;
 pub mod experiments;
 pub mod faults;
 pub mod figures;

@@ -100,12 +100,13 @@ impl From<LayoutArg> for Layout {
 }
 
 /// The flags that only the whole rig takes.
-const WHOLE_RIG_ONLY: [&str; 5] = [
+const WHOLE_RIG_ONLY: [&str; 6] = [
     "headless",
     "viewer",
     "viewer_public",
     "realtime",
     "task_limit",
+    "cameras",
 ];
 
 #[derive(clap::Args)]
@@ -168,6 +169,47 @@ struct RunArgs {
     /// mlockall when permitted) [default: sim].
     #[arg(long, conflicts_with = "config")]
     executor: Option<runtime::ExecutorKind>,
+    /// Whole rig: where the grabber's images come from: `render` (the
+    /// simulated cameras), `images:DIR` (a recorded sequence, `DIR/cam0`,
+    /// `DIR/cam1`, ... as `rig track --images` reads), or
+    /// `v4l:DEVICE[,DEVICE...]` (one V4L2 device per camera; `--features v4l`)
+    /// [default: render].
+    #[arg(long, value_name = "SOURCE", value_parser = camera_slot)]
+    cameras: Option<machines::wiring::grabber::CameraSlot>,
+    /// Several hosts: run this host's share of the whole rig, one of
+    /// teleop, vision, view or world (needs a build with `--features zenoh`).
+    /// The hosts find each other by `--connect` or rig.toml's `[hosts]`.
+    #[arg(long, value_parser = role_arg, conflicts_with_all = ["teleop_only", "realtime"])]
+    role: Option<machines::wiring::Role>,
+    /// Several hosts: the endpoint of a host started before this one
+    /// (repeatable), `tcp/HOST:PORT`.
+    #[arg(long, value_name = "ENDPOINT", requires = "role", value_parser = endpoint_arg)]
+    connect: Vec<String>,
+    /// Several hosts: where this host listens (repeatable), `tcp/HOST:PORT`.
+    #[arg(long, value_name = "ENDPOINT", requires = "role", value_parser = endpoint_arg)]
+    listen: Vec<String>,
+    /// Several hosts: the deployment's key prefix [default: rig].
+    #[arg(long, requires = "role")]
+    prefix: Option<String>,
+    /// Several hosts: announce the dialogs and frame map of this checkout
+    /// instead of those compiled in (hosts whose files differ refuse each other).
+    #[arg(long, value_name = "DIR", requires = "role")]
+    announce: Option<PathBuf>,
+}
+
+/// A `--cameras` flag.
+fn camera_slot(text: &str) -> Result<machines::wiring::grabber::CameraSlot, String> {
+    machines::wiring::grabber::CameraSlot::parse(text)
+}
+
+/// A `--role` flag.
+fn role_arg(text: &str) -> Result<machines::wiring::Role, String> {
+    machines::wiring::Role::parse(text)
+}
+
+/// A `--connect` or `--listen` flag.
+fn endpoint_arg(text: &str) -> Result<String, String> {
+    machines::run::config::check_endpoint(text).map(|()| text.to_string())
 }
 
 /// A duration flag: a number that rig.toml's `seconds` would accept.
@@ -258,6 +300,9 @@ fn job(args: &RunArgs) -> Result<Job, String> {
         }
     }
     rig.faults = fault_plan(args, file.as_ref(), 1e-3);
+    if let Some(slot) = &args.cameras {
+        rig.cameras = slot.clone();
+    }
     Ok(Job::WholeRig(rig))
 }
 
@@ -432,7 +477,82 @@ fn finish(
     Ok(())
 }
 
+/// One host of several (`--role`): its share of the whole rig.
+#[cfg(feature = "zenoh")]
+fn run_host(
+    args: &RunArgs,
+    role: machines::wiring::Role,
+    rig: whole_rig::WholeRig,
+) -> Result<(), String> {
+    use machines::run::hosted::{self, HostedRun};
+    let file = match &args.config {
+        Some(path) => Some(machines::run::config::load(path).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let hosts = file.map(|f| f.hosts).unwrap_or_default();
+    let (mut listen, mut connect) = hosts.links_of(role);
+    listen.extend(args.listen.iter().cloned());
+    connect.extend(args.connect.iter().cloned());
+    if listen.is_empty() && connect.is_empty() {
+        return Err(format!(
+            "the {} host needs endpoints: --listen and --connect, or a [hosts] table in \
+             rig.toml (--config)",
+            role.name()
+        ));
+    }
+    let mut h = HostedRun::new(role, rig);
+    h.listen = listen;
+    h.connect = connect;
+    if let Some(p) = args.prefix.clone().or(hosts.prefix) {
+        h.prefix = p;
+    }
+    h.announce = args.announce.clone();
+    eprintln!(
+        "rig: the {} host of the whole rig (listens on {:?}, connects to {:?})",
+        role.name(),
+        h.listen,
+        h.connect
+    );
+    eprint!("{}", machines::wiring::share::share(role).describe());
+    let say = |line: serde_json::Value| {
+        use std::io::Write;
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, "{line}");
+        let _ = out.flush();
+    };
+    let outcome = hosted::run(&h, &mut |line| say(line)).inspect_err(|e| {
+        say(serde_json::json!({"kind": "error", "message": e}));
+    })?;
+    eprint!("{}", hosted::summary(&outcome));
+    match outcome.inserted {
+        Some(false) => Err("the peg was not inserted".into()),
+        _ => Ok(()),
+    }
+}
+
+#[cfg(not(feature = "zenoh"))]
+fn run_host(
+    _: &RunArgs,
+    role: machines::wiring::Role,
+    _: whole_rig::WholeRig,
+) -> Result<(), String> {
+    Err(format!(
+        "--role {} needs the rig built with several-hosts support: \
+         cargo run --release --features zenoh -- --role {} ...",
+        role.name(),
+        role.name()
+    ))
+}
+
 fn run(args: &RunArgs) -> Result<(), String> {
+    if let Some(role) = args.role {
+        return match job(args)? {
+            Job::WholeRig(rig) => run_host(args, role, rig),
+            Job::TeleopOnly(..) => {
+                Err("--role runs a share of the whole rig, not the teleop-only scenario".into())
+            }
+        };
+    }
     match job(args)? {
         Job::WholeRig(rig) => run_whole_rig(args, rig).map(|_| ()),
         Job::TeleopOnly(file, scenario) => {

@@ -10,7 +10,7 @@
 //! excursions are left out of the comparison; Lost, and every other state,
 //! must match.
 
-use machines::run::outcome::Outcome;
+use machines::run::outcome::{Outcome, StateChange, settled_sequence};
 use machines::run::whole_rig::{self as scenario, WholeRig};
 use runtime::ExecutorKind;
 
@@ -24,44 +24,38 @@ fn run(executor: ExecutorKind) -> Outcome {
     scenario::run(&rig, |_| {}).expect("the whole rig runs")
 }
 
-/// (process, event, from, to) of every state change, in order per process.
-fn sequence(o: &Outcome, process: &str) -> Vec<String> {
-    o.state_changes
-        .iter()
-        .filter(|c| c.process == process)
-        .map(|c| format!("{} {} -> {}", c.event, c.from, c.to))
-        .collect()
-}
-
-/// `sequence` without the tracker's Locked -> Degraded -> Locked excursions.
-fn settled(changes: Vec<String>) -> Vec<String> {
-    const DEGRADE: &str = "Track-Degraded Locked -> Degraded";
-    const RELOCK: &str = "Locked-On Degraded -> Locked";
-    let mut out: Vec<String> = Vec::new();
-    for c in changes {
-        if c == RELOCK && out.last().is_some_and(|l| l == DEGRADE) {
-            out.pop();
-        } else {
-            out.push(c);
-        }
+fn change(event: &str, from: &str, to: &str) -> StateChange {
+    StateChange {
+        t: 0.0,
+        process: "tracker".into(),
+        event: event.into(),
+        from: from.into(),
+        to: to.into(),
     }
-    out
 }
 
 #[test]
 fn a_degraded_excursion_is_settled_but_a_loss_is_not() {
-    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
-    let flicker = s(&[
-        "Locked-On Acquiring -> Locked",
-        "Track-Degraded Locked -> Degraded",
-        "Locked-On Degraded -> Locked",
-    ]);
-    assert_eq!(settled(flicker), s(&["Locked-On Acquiring -> Locked"]));
-    let lost = s(&[
-        "Track-Degraded Locked -> Degraded",
-        "Track-Lost Degraded -> Lost",
-    ]);
-    assert_eq!(settled(lost.clone()), lost);
+    let flicker = [
+        change("Locked-On", "Acquiring", "Locked"),
+        change("Track-Degraded", "Locked", "Degraded"),
+        change("Locked-On", "Degraded", "Locked"),
+    ];
+    assert_eq!(
+        settled_sequence(&flicker, "tracker"),
+        ["Locked-On Acquiring -> Locked"]
+    );
+    let lost = [
+        change("Track-Degraded", "Locked", "Degraded"),
+        change("Track-Lost", "Degraded", "Lost"),
+    ];
+    assert_eq!(
+        settled_sequence(&lost, "tracker"),
+        [
+            "Track-Degraded Locked -> Degraded",
+            "Track-Lost Degraded -> Lost"
+        ]
+    );
 }
 
 #[test]
@@ -82,8 +76,8 @@ fn on_threads_the_rig_inserts_the_peg_through_the_same_states_as_on_sim() {
     );
     for process in ["teleop", "tracker", "view"] {
         assert_eq!(
-            settled(sequence(&threads, process)),
-            settled(sequence(&sim, process)),
+            settled_sequence(&threads.state_changes, process),
+            settled_sequence(&sim.state_changes, process),
             "{process}"
         );
     }

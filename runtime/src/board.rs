@@ -31,22 +31,47 @@ pub fn board<T>(initial: T) -> (BoardWriter<T>, BoardReader<T>) {
         BoardWriter {
             cell: cell.clone(),
             version: 0,
+            mirror: None,
         },
         BoardReader { cell },
     )
 }
 
+/// Called with each value a writer publishes, before the local readers see
+/// it: how a board reaches another host (`hosts::Host::mirror_board`).
+pub type Mirror<T> = Box<dyn FnMut(u64, &T) + Send>;
+
 /// The only writer of a board (not `Clone`: one writer by construction).
-#[derive(Debug)]
 pub struct BoardWriter<T> {
     cell: Arc<ArcSwap<Stamped<T>>>,
     version: u64,
+    mirror: Option<Mirror<T>>,
+}
+
+impl<T> std::fmt::Debug for BoardWriter<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BoardWriter")
+            .field("version", &self.version)
+            .field("mirrored", &self.mirror.is_some())
+            .finish()
+    }
 }
 
 impl<T> BoardWriter<T> {
+    /// The same board, each publish also handed to `mirror` with its
+    /// version (a second mirror replaces the first). The process that
+    /// writes the board does not change: it still holds a `BoardWriter`.
+    pub fn mirrored(mut self, mirror: Mirror<T>) -> Self {
+        self.mirror = Some(mirror);
+        self
+    }
+
     /// Publish `value` as the latest; returns its version.
     pub fn publish(&mut self, value: T) -> u64 {
         self.version += 1;
+        if let Some(mirror) = &mut self.mirror {
+            mirror(self.version, &value);
+        }
         self.cell.store(Arc::new(Stamped {
             version: self.version,
             value,

@@ -148,7 +148,7 @@ pub use machine::{
 
 #[cfg(feature = "std")]
 pub use {
-    board::{BoardReader, BoardWriter, Stamped, board},
+    board::{BoardReader, BoardWriter, Mirror, Stamped, board},
     clock::{Clock, SystemClock, VirtualClock},
     error::SendError,
     executor::{Executor, ExecutorKind},

@@ -73,3 +73,23 @@ fn large_values_are_shared_not_copied() {
     assert!(std::ptr::eq(a.value.as_ptr(), b.value.as_ptr()));
     assert_eq!(a.value[1000], 7);
 }
+
+#[test]
+fn a_mirrored_board_hands_each_publish_to_its_mirror_before_the_readers_see_it() {
+    use std::sync::{Arc, Mutex};
+    let (writer, reader) = board(0u32);
+    let seen = Arc::new(Mutex::new(Vec::new()));
+    let log = seen.clone();
+    let probe = reader.clone();
+    let mut writer = writer.mirrored(Box::new(move |version, value: &u32| {
+        // The local readers still hold the previous value.
+        log.lock()
+            .unwrap()
+            .push((version, *value, probe.latest().version));
+    }));
+    writer.publish(5);
+    writer.publish(7);
+    assert_eq!(*seen.lock().unwrap(), [(1, 5, 0), (2, 7, 1)]);
+    assert_eq!(reader.get(), 7);
+    assert_eq!(reader.version(), 2);
+}

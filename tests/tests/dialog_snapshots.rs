@@ -44,6 +44,9 @@ impl view::Actions for Quiet {
     fn record_fault(&mut self, _: &mut C<'_>) -> ActionResult {
         Ok(())
     }
+    fn show_tracker_lost(&mut self, _: &mut C<'_>) -> ActionResult {
+        Ok(())
+    }
 }
 
 #[test]

@@ -98,6 +98,8 @@ struct Inner {
     faults: Faults,
     rng: ChaCha8Rng,
     queues: Vec<VecDeque<Pending>>,
+    /// Per node: where its frames go instead of its queue (an outlet node).
+    outlets: Vec<Option<std::sync::mpsc::Sender<Received>>>,
     /// Error injected for a node's next receive.
     errors: Vec<Option<BusError>>,
     log: Option<(String, Vec<LogEntry>)>,
@@ -127,6 +129,7 @@ impl VirtualBus {
                 faults: Faults::default(),
                 rng: ChaCha8Rng::seed_from_u64(seed),
                 queues: Vec::new(),
+                outlets: Vec::new(),
                 errors: Vec::new(),
                 log: None,
                 sent: 0,
@@ -146,12 +149,24 @@ impl VirtualBus {
     pub fn attach(&self) -> VirtualNode {
         let mut inner = self.lock();
         inner.queues.push(VecDeque::new());
+        inner.outlets.push(None);
         inner.errors.push(None);
         inner.nodes.push(NodeCounts::default());
         VirtualNode {
             bus: self.clone(),
             index: inner.queues.len() - 1,
         }
+    }
+
+    /// Attach an outlet: a node whose frames (every other node's) are
+    /// handed out on the channel as they are transmitted, not queued, so
+    /// that a bridge can carry them to a bus on another host without
+    /// polling. What it sends is delivered to the others as usual.
+    pub fn attach_outlet(&self) -> (VirtualNode, std::sync::mpsc::Receiver<Received>) {
+        let node = self.attach();
+        let (tx, rx) = std::sync::mpsc::channel();
+        self.lock().outlets[node.index] = Some(tx);
+        (node, rx)
     }
 
     pub fn set_faults(&self, faults: Faults) {
@@ -205,6 +220,7 @@ impl VirtualBus {
             faults,
             rng,
             queues,
+            outlets,
             log,
             sent,
             lost,
@@ -239,6 +255,20 @@ impl VirtualBus {
         let at = *now + faults.delay + jitter;
         for (i, q) in queues.iter_mut().enumerate() {
             if i != from {
+                if let Some(outlet) = &outlets[i] {
+                    // A closed outlet (its bridge gone) drops the frame.
+                    if outlet
+                        .send(Received {
+                            frame,
+                            timestamp: at,
+                        })
+                        .is_ok()
+                    {
+                        nodes[i].delivered += 1;
+                        nodes[i].received += 1;
+                    }
+                    continue;
+                }
                 // Keep each queue in delivery order (jitter may reorder).
                 let pos = q.iter().rposition(|p| p.at <= at).map_or(0, |p| p + 1);
                 q.insert(pos, Pending { at, frame });
@@ -312,6 +342,25 @@ mod tests {
         assert_eq!(drain(&mut a), vec![2]);
         assert_eq!(drain(&mut b), vec![1]);
         assert_eq!(drain(&mut c), vec![1, 2]);
+    }
+
+    #[test]
+    fn an_outlet_hands_out_the_others_frames_as_they_are_sent() {
+        let bus = VirtualBus::new(1);
+        let (mut a, mut b) = (bus.attach(), bus.attach());
+        let (mut outlet, frames) = bus.attach_outlet();
+        a.send(&frame(1)).unwrap();
+        outlet.send(&frame(3)).unwrap();
+        b.send(&frame(2)).unwrap();
+        let got: Vec<u32> = frames.try_iter().map(|r| r.frame.id()).collect();
+        assert_eq!(got, vec![1, 2], "the outlet's own frame is not handed back");
+        assert!(
+            outlet.try_recv().unwrap().is_none(),
+            "nothing is queued for it"
+        );
+        assert_eq!(drain(&mut a), vec![3, 2]);
+        assert_eq!(drain(&mut b), vec![1, 3]);
+        assert_eq!(bus.node_counts(2).received, 2);
     }
 
     #[test]

@@ -126,6 +126,13 @@ pub struct CanLink<B: CanBus> {
 }
 
 impl<B: CanBus> CanLink<B> {
+    /// Count the link silent after `cycles` without a frame
+    /// ([`LinkMonitor::with_silence_limit`]).
+    pub fn with_silence_limit(mut self, cycles: u32) -> Self {
+        self.monitor = self.monitor.with_silence_limit(cycles);
+        self
+    }
+
     /// A link over one bus carrying every frame.
     pub fn single(bus: B, layout: Layout, leg_mid: Vector6<f64>) -> Self {
         Self::new(vec![bus], layout, leg_mid)

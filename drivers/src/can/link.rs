@@ -55,6 +55,7 @@ pub struct LinkMonitor {
     got: Vec<Kind>,
     frames_this_cycle: u32,
     silent: u32,
+    silence_limit: u32,
     counters: LinkCounters,
 }
 
@@ -74,8 +75,17 @@ impl LinkMonitor {
             got: Vec::new(),
             frames_this_cycle: 0,
             silent: 0,
+            silence_limit: SILENCE_LIMIT,
             counters: LinkCounters::default(),
         }
+    }
+
+    /// Count the link silent after `cycles` without a frame (at least 1)
+    /// instead of [`SILENCE_LIMIT`]: devices whose frames cross a network
+    /// arrive with the network's jitter.
+    pub fn with_silence_limit(mut self, cycles: u32) -> Self {
+        self.silence_limit = cycles.max(1);
+        self
     }
 
     pub fn counters(&self) -> LinkCounters {
@@ -170,7 +180,7 @@ impl LinkMonitor {
         if self.frames_this_cycle == 0 {
             self.silent += 1;
             self.counters.silent_cycles += 1;
-            if self.silent >= SILENCE_LIMIT {
+            if self.silent >= self.silence_limit {
                 events.push(LinkEvent::Silent {
                     cycles: self.silent,
                 });
@@ -246,6 +256,17 @@ mod tests {
         assert!(m.on_frame(&short).is_err());
         let c = m.counters();
         assert_eq!((c.unknown_ids, c.malformed, c.frames), (1, 1, 2));
+    }
+
+    #[test]
+    fn a_longer_silence_limit_reports_later() {
+        let mut m = LinkMonitor::new(&[]).with_silence_limit(5);
+        let silent_at = (1..=10).find(|_| {
+            m.end_cycle()
+                .iter()
+                .any(|e| matches!(e, LinkEvent::Silent { .. }))
+        });
+        assert_eq!(silent_at, Some(5));
     }
 
     #[test]

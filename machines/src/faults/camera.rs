@@ -55,7 +55,7 @@ fn dropped(k: u64, rate: f64) -> bool {
 }
 
 impl Cameras for FaultyCameras {
-    fn grab(&mut self, seq: u64, timestamp: f64) -> FrameSet {
+    fn grab(&mut self, seq: u64, timestamp: f64) -> Result<FrameSet, String> {
         let due = self
             .floods
             .iter()
@@ -70,7 +70,7 @@ impl Cameras for FaultyCameras {
                 self.flooded.fetch_add(1, Ordering::Relaxed);
             }
         }
-        let mut set = self.inner.grab(seq, timestamp);
+        let mut set = self.inner.grab(seq, timestamp)?;
         let faults = self.plan.cameras_at(timestamp);
         let n = set.images.len();
         self.last.resize(n, None);
@@ -91,7 +91,7 @@ impl Cameras for FaultyCameras {
             }
             self.last[c] = Some(image.clone());
         }
-        set
+        Ok(set)
     }
 }
 

@@ -22,7 +22,7 @@ pub use spec::{FaultKind, FaultSpec, SpecError};
 use crate::teleop::supervisor::Event as TeleopEvent;
 use crate::tracker::supervisor::{Event as TrackerEvent, TrackerInput};
 use crate::view::{Event as ViewEvent, ViewInput};
-use crate::wiring::grabber::{Cameras, Rendered};
+use crate::wiring::grabber::Cameras;
 use crate::wiring::ports::Late;
 use drivers::can::VirtualBus;
 use std::sync::Arc;
@@ -58,26 +58,22 @@ impl Probes {
 }
 
 /// The grabber's camera source with `plan`'s camera faults (floods posted
-/// to `tracker`, counted in `flooded`).
+/// to `tracker`, counted in `flooded`). A planted pose is drawn by the
+/// renderer ([`Rendered::planted_by`]).
 pub fn cameras(
-    rendered: Rendered,
+    inner: Box<dyn Cameras>,
     plan: &FaultPlan,
     tracker: &Late<TrackerEvent, TrackerInput>,
     flooded: &Arc<AtomicU64>,
 ) -> Box<dyn Cameras> {
-    let rendered = match plan.planted() {
-        // Along the world's x axis: across the cameras' views.
-        Some((from, until, m)) => rendered.plant(from, until, nalgebra::Vector3::new(m, 0.0, 0.0)),
-        None => rendered,
-    };
     if plan.touches_cameras() {
         Box::new(camera::FaultyCameras::new(
-            Box::new(rendered),
+            inner,
             plan.clone(),
             tracker.clone(),
             flooded.clone(),
         ))
     } else {
-        Box::new(rendered)
+        inner
     }
 }

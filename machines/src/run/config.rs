@@ -15,6 +15,13 @@
 //! silence_cycles = 3         # cycles without a new sample that enter it
 //! max_reflected_force_n = 20.0   # largest force displayed at the master
 //! max_reflected_torque_nm = 2.0
+//!
+//! [hosts]                    # several hosts: `rig --role ROLE --config rig.toml`
+//! teleop = "tcp/10.0.0.1:7447"   # where each role's host listens; a host
+//! vision = "tcp/10.0.0.2:7447"   # connects to the roles listed before its
+//! view = "tcp/10.0.0.3:7447"     # own in this order (teleop, vision, view,
+//! world = "tcp/10.0.0.4:7447"    # world), so start them in that order
+//! prefix = "rig"             # key prefix: several rigs on one network
 //! ```
 //!
 //! Every key is optional; unknown keys are errors. The frame map's
@@ -25,6 +32,7 @@
 
 use super::outcome::Outcome;
 use super::teleop_only::{self as scenario, Scenario};
+use crate::wiring::Role;
 use drivers::can::Layout;
 use drivers::can::load::{BitRates, max_rate, segment_cycle_time};
 use drivers::can::map::Segment;
@@ -100,6 +108,47 @@ pub struct RigFile {
     pub safety: SafetyLimits,
     /// Faults injected into the simulated rig (`[faults] inject = [...]`).
     pub faults: Vec<crate::faults::FaultSpec>,
+    /// Several hosts: where each role listens (`[hosts]`).
+    pub hosts: Hosts,
+}
+
+/// rig.toml's `[hosts]`: each role's endpoint, in the order of [`Role::ALL`].
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct Hosts {
+    pub endpoints: Vec<(Role, String)>,
+    pub prefix: Option<String>,
+}
+
+impl Hosts {
+    /// What `role`'s host listens on and connects to: its own endpoint, and
+    /// those of the roles before it (the others connect to it in turn).
+    pub fn links_of(&self, role: Role) -> (Vec<String>, Vec<String>) {
+        let mut listen = Vec::new();
+        let mut connect = Vec::new();
+        for (r, e) in &self.endpoints {
+            match r.cmp(&role) {
+                std::cmp::Ordering::Less => connect.push(e.clone()),
+                std::cmp::Ordering::Equal => listen.push(e.clone()),
+                std::cmp::Ordering::Greater => {}
+            }
+        }
+        (listen, connect)
+    }
+}
+
+/// `tcp/HOST:PORT`, the one transport the hosts speak.
+pub fn check_endpoint(endpoint: &str) -> Result<(), String> {
+    let port = endpoint
+        .strip_prefix("tcp/")
+        .and_then(|rest| rest.rsplit_once(':'))
+        .filter(|(host, _)| !host.is_empty())
+        .map(|(_, port)| port.parse::<u16>());
+    match port {
+        Some(Ok(p)) if p > 0 => Ok(()),
+        _ => Err(format!(
+            "`{endpoint}` is not an endpoint: write tcp/HOST:PORT (tcp/10.0.0.2:7447)"
+        )),
+    }
 }
 
 impl Default for RigFile {
@@ -118,6 +167,7 @@ impl Default for RigFile {
             interfaces: vec!["can0".to_string()],
             safety: s.safety,
             faults: Vec::new(),
+            hosts: Hosts::default(),
         }
     }
 }
@@ -169,6 +219,17 @@ struct RawFile {
     can: Option<RawCan>,
     safety: Option<RawSafety>,
     faults: Option<RawFaults>,
+    hosts: Option<RawHosts>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawHosts {
+    teleop: Option<Spanned<String>>,
+    vision: Option<Spanned<String>>,
+    view: Option<Spanned<String>>,
+    world: Option<Spanned<String>>,
+    prefix: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -386,6 +447,22 @@ pub fn parse(text: &str, path: &Path) -> Result<RigFile, Box<ConfigError>> {
         }
         let message = parsed.err().map(|e| e.to_string()).unwrap_or_default();
         check(message.is_empty(), v.span(), "faults.inject", message);
+    }
+    if let Some(h) = raw.hosts {
+        let roles = [h.teleop, h.vision, h.view, h.world];
+        for (role, endpoint) in Role::ALL.into_iter().zip(roles) {
+            let Some(v) = endpoint else { continue };
+            let checked = check_endpoint(v.get_ref());
+            let key = format!("hosts.{}", role.name());
+            check(
+                checked.is_ok(),
+                v.span(),
+                &key,
+                checked.err().unwrap_or_default(),
+            );
+            file.hosts.endpoints.push((role, v.into_inner()));
+        }
+        file.hosts.prefix = h.prefix;
     }
     // A real bus has a bandwidth: the map's frames must fit in one cycle.
     if file.backend == Backend::Socketcan {

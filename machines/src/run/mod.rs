@@ -4,6 +4,7 @@
 //! - [`scenario`]: what a run looks like while it goes ([`scenario::Progress`]);
 //! - [`whole_rig`]: the whole rig's processes on one executor;
 //! - [`teleop_only`]: the teleop controller alone (tapping, SocketCAN, replay);
+//! - `hosted` (feature `zenoh`): one host's share of several (`rig --role`);
 //! - [`summary`]: a run's figures and its text summary;
 //! - [`report`]: the report directory (JSON, trace, PNG plots);
 //! - [`outcome`]: what every run gives back ([`outcome::Outcome`]);
@@ -13,6 +14,8 @@
 
 pub mod config;
 pub mod hooks;
+#[cfg(feature = "zenoh")]
+pub mod hosted;
 pub mod outcome;
 pub mod report;
 pub mod scenario;

@@ -159,6 +159,28 @@ pub fn state_changes(trace: &[TraceRecord]) -> Vec<StateChange> {
         .collect()
 }
 
+/// `process`'s state changes as `EVENT FROM -> TO`, in order, without the
+/// tracker's brief Locked -> Degraded -> Locked excursions: how two runs of
+/// one seed on different executors or hosts are compared. On the wall
+/// clock the times move with the machine's load, and which camera frames a
+/// busy tracker gets to decides such an excursion; the states the
+/// supervisors go through otherwise do not move. A Lost, and every other
+/// change, stays.
+pub fn settled_sequence(changes: &[StateChange], process: &str) -> Vec<String> {
+    const DEGRADE: &str = "Track-Degraded Locked -> Degraded";
+    const RELOCK: &str = "Locked-On Degraded -> Locked";
+    let mut out: Vec<String> = Vec::new();
+    for c in changes.iter().filter(|c| c.process == process) {
+        let line = format!("{} {} -> {}", c.event, c.from, c.to);
+        if line == RELOCK && out.last().is_some_and(|l| l == DEGRADE) {
+            out.pop();
+        } else {
+            out.push(line);
+        }
+    }
+    out
+}
+
 /// Each process's last state in `trace`, in the order they first appear.
 pub fn final_states(trace: &[TraceRecord]) -> Vec<(String, String)> {
     let mut out: Vec<(String, String)> = Vec::new();

@@ -60,6 +60,8 @@ pub struct WholeRig {
     pub faults: crate::faults::FaultPlan,
     /// Records the trace ring keeps (a soak streams it out as it runs).
     pub trace_capacity: usize,
+    /// Where the grabber's images come from (rendered by default).
+    pub cameras: crate::wiring::grabber::CameraSlot,
 }
 
 impl Default for WholeRig {
@@ -83,6 +85,7 @@ impl Default for WholeRig {
             record_can: false,
             faults: crate::faults::FaultPlan::default(),
             trace_capacity: 1 << 20,
+            cameras: Default::default(),
         }
     }
 }

@@ -162,14 +162,8 @@ impl<'m> Replay<'m> {
 /// The dialog of a process of the rig, compiled by fsm-lang (the same
 /// file `machine!` compiled into the process).
 pub fn dialog(process: &str) -> Result<Machine, String> {
-    let (file, text): (&str, &[u8]) = match process {
-        crate::wiring::TELEOP => ("teleop.fsm", include_bytes!("../../fsm/teleop.fsm")),
-        crate::wiring::TRACKER => ("tracker.fsm", include_bytes!("../../fsm/tracker.fsm")),
-        crate::wiring::VIEW => ("view.fsm", include_bytes!("../../fsm/view.fsm")),
-        crate::wiring::GRABBER => ("grabber.fsm", include_bytes!("../../fsm/grabber.fsm")),
-        crate::wiring::OPERATOR => ("operator.fsm", include_bytes!("../../fsm/operator.fsm")),
-        other => return Err(format!("no dialog for process `{other}`")),
-    };
+    let (file, text) =
+        crate::dialogs::of(process).ok_or_else(|| format!("no dialog for process `{process}`"))?;
     fsm_lang::compile(file, text)
         .machine
         .ok_or_else(|| format!("{file} does not compile"))

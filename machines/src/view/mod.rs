@@ -25,7 +25,7 @@ pub use self::view::{Event, Machine, State};
 type C<'a> = Ctx<'a, Event, ViewInput>;
 
 /// What an event brings to the view controller.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub enum ViewInput {
     /// Nothing (button events, toggles, releases).
     #[default]
@@ -37,7 +37,7 @@ pub enum ViewInput {
 }
 
 /// One object's measured (or displayed) pose in world coordinates.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ObjectPose {
     pub name: String,
     pub pose: Isometry3<f64>,
@@ -70,11 +70,15 @@ impl TeleopLink for RecordedLink {
 }
 
 /// What renderers draw: the current camera and the displayed object poses.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ViewFrame {
     /// World-from-camera.
     pub camera: Isometry3<f64>,
     pub objects: Vec<ObjectPose>,
+    /// The tracker's host is gone: the poses shown are the last ones it
+    /// sent, not live (until the next Pose-Update).
+    #[serde(default)]
+    pub tracker_lost: bool,
 }
 
 /// Settings of the view controller.
@@ -112,6 +116,7 @@ pub struct ViewActions<L: TeleopLink> {
     moving: Option<CameraMove>,
     last_error: Option<&'static str>,
     board: Option<BoardWriter<ViewFrame>>,
+    tracker_lost: bool,
 }
 
 impl<L: TeleopLink> ViewActions<L> {
@@ -130,6 +135,7 @@ impl<L: TeleopLink> ViewActions<L> {
             moving: None,
             last_error: None,
             board: None,
+            tracker_lost: false,
         })
     }
 
@@ -161,6 +167,7 @@ impl<L: TeleopLink> ViewActions<L> {
                     pose: *pose,
                 })
                 .collect(),
+            tracker_lost: self.tracker_lost,
         }
     }
 
@@ -206,6 +213,13 @@ impl<L: TeleopLink> self::view::Actions for ViewActions<L> {
             let shown = filter.step(&o.pose);
             self.displayed.insert(o.name.clone(), shown);
         }
+        self.tracker_lost = false;
+        self.publish();
+        Ok(())
+    }
+
+    fn show_tracker_lost(&mut self, _ctx: &mut C<'_>) -> ActionResult {
+        self.tracker_lost = true;
         self.publish();
         Ok(())
     }

@@ -15,16 +15,20 @@
 //! - [`operator`]: the model operator process (looks at the display, moves the hand);
 //! - [`world`]: the simulated world process (physics, contact, truth; answers the CAN frames);
 //! - [`share`]: one host role's share: its nodes, and the links that cross hosts with their keys;
-//! - [`build`]: the simulated rig's processes and links on one executor.
+//! - [`crossings`]: where each end of a link goes: this process, or another host;
+//! - [`build`]: the simulated rig's processes and links on one executor (all
+//!   of them, or one host's share).
 
 pub mod build;
+pub mod crossings;
 pub mod grabber;
 pub mod operator;
 pub mod ports;
 pub mod share;
 pub mod world;
 
-pub use build::{Wired, build};
+pub use build::{Built, Wired, build, build_with};
+pub use crossings::Crossings;
 
 /// Which host of a deployment a node belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]

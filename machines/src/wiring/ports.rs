@@ -2,7 +2,9 @@
 //!
 //! Teleop and view talk both ways, so one of them is started before the
 //! other's address exists: [`Late`] is an address filled in once the
-//! receiver runs (mail sent before that is dropped and counted).
+//! receiver runs (mail sent before that is dropped and counted). When the
+//! receiver runs on another host, the address is its remote mailbox there
+//! ([`Late::set_elsewhere`]); the sender does not change.
 
 use crate::teleop::supervisor::{Event as TeleopEvent, ViewPort, ViewRequest};
 use crate::view::{Event as ViewEvent, TeleopLink, TeleopMessage, ViewInput};
@@ -10,9 +12,17 @@ use runtime::Address;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, OnceLock};
 
+/// Posts to a process on another host (its error says why it failed).
+pub type Elsewhere<E, P> = Box<dyn Fn(E, P) -> Result<(), String> + Send + Sync>;
+
+enum Target<E, P> {
+    Here(Address<E, P>),
+    Elsewhere(Elsewhere<E, P>),
+}
+
 /// An address set after the process it names has started.
 pub struct Late<E, P> {
-    address: Arc<OnceLock<Address<E, P>>>,
+    address: Arc<OnceLock<Target<E, P>>>,
     /// Mail that found no address or a refusing mailbox.
     pub lost: Arc<AtomicU64>,
 }
@@ -38,13 +48,22 @@ impl<E, P> Default for Late<E, P> {
 impl<E, P> Late<E, P> {
     /// Fill in the address (once; later calls are ignored).
     pub fn set(&self, address: Address<E, P>) {
-        let _ = self.address.set(address);
+        let _ = self.address.set(Target::Here(address));
+    }
+
+    /// Fill in a process on another host (once; later calls are ignored).
+    pub fn set_elsewhere(&self, post: Elsewhere<E, P>) {
+        let _ = self.address.set(Target::Elsewhere(post));
     }
 
     /// Post `event` when the address is known.
     pub fn post(&self, event: E, payload: P) {
-        let sent = self.address.get().map(|a| a.post(event, payload));
-        if !matches!(sent, Some(Ok(()))) {
+        let sent = match self.address.get() {
+            Some(Target::Here(a)) => a.post(event, payload).is_ok(),
+            Some(Target::Elsewhere(post)) => post(event, payload).is_ok(),
+            None => false,
+        };
+        if !sent {
             self.lost.fetch_add(1, Ordering::Relaxed);
         }
     }

@@ -64,12 +64,13 @@ fn role_of(name: &str) -> Role {
     node(name).map_or(Role::World, |n| n.role)
 }
 
-/// The key a board or bus travels under between hosts.
-fn key(carrier: &Carrier, link: &Link) -> Option<String> {
-    match carrier {
-        Carrier::Board(board) => Some(format!("{}/{board}", link.from)),
-        Carrier::Can => Some(format!("can/{}-{}", link.from, link.to)),
-        Carrier::Message(_) => None,
+/// The key a link's board or bus travels under between hosts (mail
+/// travels to the receiving role and process, not by this key).
+pub fn link_key(link: &Link) -> String {
+    match link.carrier {
+        Carrier::Board(board) => format!("{}/{board}", link.from),
+        Carrier::Can => format!("can/{}-{}", link.from, link.to),
+        Carrier::Message(_) => format!("mail/{}", link.to),
     }
 }
 
@@ -94,10 +95,10 @@ pub fn share(role: Role) -> Share {
                 events,
             },
             Carrier::Board(_) => Crossing::Board {
-                key: key(&link.carrier, link).unwrap_or_default(),
+                key: link_key(link),
             },
             Carrier::Can => Crossing::Can {
-                key: key(&link.carrier, link).unwrap_or_default(),
+                key: link_key(link),
             },
         };
         remote.push(Remote {

@@ -38,20 +38,8 @@ use vision::source::FrameSet;
 pub const PANEL_HZ: f64 = 4.0;
 pub const PANEL_WIDTH: u32 = 384;
 
-/// The supervisors' dialogs, built into the binary.
-const DIALOGS: [(&str, &str, &[u8]); 3] = [
-    (
-        "teleop",
-        "teleop.fsm",
-        include_bytes!("../../fsm/teleop.fsm"),
-    ),
-    (
-        "tracker",
-        "tracker.fsm",
-        include_bytes!("../../fsm/tracker.fsm"),
-    ),
-    ("view", "view.fsm", include_bytes!("../../fsm/view.fsm")),
-];
+/// The supervisors whose statecharts the viewer draws.
+const CHARTS: [&str; 3] = ["teleop", "tracker", "view"];
 
 /// [`scene_with_arm`] for the whole rig's arm (`WholeRig::workcell` lays the
 /// cell out for the default rig, whose Puma this is).
@@ -114,9 +102,12 @@ pub fn scene_with_arm(cell: &Workcell, puma: &Puma560) -> Scene {
                 height: c.height,
             })
             .collect(),
-        charts: DIALOGS
+        charts: CHARTS
             .iter()
-            .filter_map(|(m, f, src)| Chart::from_source(m, f, src).ok())
+            .filter_map(|m| {
+                let (file, src) = crate::dialogs::of(m)?;
+                Chart::from_source(m, file, src).ok()
+            })
             .collect(),
     }
 }
@@ -473,6 +464,7 @@ mod tests {
                 name: "peg".into(),
                 pose: cell.peg_start,
             }],
+            tracker_lost: false,
         };
         let states = [
             ("teleop", "Position-Force".to_string()),

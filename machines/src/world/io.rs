@@ -16,7 +16,7 @@ use drivers::can::{BusError, CanLink, Layout, LinkEvent, VirtualBus, VirtualNode
 use nalgebra::{Isometry3, Vector3, Vector6};
 
 /// Where the operator's hand holds the master, and its buttons.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct HandInput {
     /// The handle target as an offset from the master's home, in home's axes.
     pub offset: Vector3<f64>,
@@ -26,7 +26,7 @@ pub struct HandInput {
 }
 
 /// The simulation's truth after a control cycle.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Truth {
     /// Simulated time (s).
     pub t: f64,
@@ -59,6 +59,13 @@ impl WorkcellIo {
             link: CanLink::single(bus.attach(), layout, leg_mid),
             panics: DriverPanics::default(),
         }
+    }
+
+    /// Count the link silent after `cycles` without a frame (the
+    /// controller's own silence limit, when the world runs elsewhere).
+    pub fn with_silence_limit(mut self, cycles: u32) -> Self {
+        self.link = self.link.with_silence_limit(cycles);
+        self
     }
 
     /// Panic in the exchange at these times (injected faults).
