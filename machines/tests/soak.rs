@@ -31,8 +31,11 @@ fn a_few_simulated_minutes_lose_nothing_and_replay_to_the_same_states() {
         assert!(p.records > 0, "{}", p.process);
         assert_eq!(p.divergence, None, "{}", p.process);
     }
+    // About a task every 8.5 s. An operator whose hand cannot turn the
+    // handle did 10 and then stayed in Align: each extraction left the peg
+    // a little more tilted, and nothing could turn it back.
     assert!(
-        r.tasks_done >= 5,
+        r.tasks_done >= 12,
         "the operator repeats the task: {} done",
         r.tasks_done
     );

@@ -28,6 +28,9 @@ pub enum OperatorScript {
         start_s: f64,
         duration_s: f64,
     },
+    /// Hold the handle at `pose` (relative to home): position and
+    /// orientation, as a model operator's hand commands it.
+    HoldAt { pose: Isometry3<f64> },
 }
 
 /// What the operator does at one instant.
@@ -47,6 +50,12 @@ impl OperatorScript {
             reindex: false,
         };
         let offset = match self {
+            OperatorScript::HoldAt { pose } => {
+                return OperatorIntent {
+                    pose: *pose,
+                    buttons,
+                };
+            }
             OperatorScript::Hold => Vector3::zeros(),
             OperatorScript::Tapping {
                 height,

@@ -12,7 +12,7 @@
 use crate::view::ViewFrame;
 use crate::world::io::HandInput;
 use crate::world::operator::HandMapping;
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use runtime::board::{BoardReader, BoardWriter};
 use runtime::machine::{ActionResult, Ctx};
 use view::model_operator::{ModelOperator, Phase};
@@ -120,6 +120,7 @@ impl OperatorActions {
         self.shift = offset;
         self.hand.publish(HandInput {
             offset,
+            rotation: UnitQuaternion::identity(),
             deadman: true,
             trigger,
             reindex,
@@ -138,8 +139,10 @@ impl OperatorActions {
         };
         if let (Some(peg), Some(hole)) = (seen("peg"), seen("hole")) {
             let command = self.model.step(&peg, &hole);
+            let target = self.mapping.from_home(&command.hand);
             self.hand.publish(HandInput {
-                offset: self.mapping.offset_from_home(&command.hand) + self.shift,
+                offset: target.translation.vector + self.shift,
+                rotation: target.rotation,
                 deadman: command.deadman,
                 trigger: false,
                 reindex: false,

@@ -88,13 +88,10 @@ impl WorldActions {
         self.publish_truth();
     }
 
-    /// The hand aims for home + `offset` from now on: a reach that has
-    /// already ended at `offset`.
+    /// The hand holds the handle at home * (`offset`, `rotation`) from now on.
     fn put_hand(&mut self, hand: &HandInput) {
-        self.devices.rig.operator = OperatorScript::ReachAndStop {
-            to: hand.offset,
-            start_s: -1.0,
-            duration_s: 1e-3,
+        self.devices.rig.operator = OperatorScript::HoldAt {
+            pose: Isometry3::from_parts(hand.offset.into(), hand.rotation),
         };
         self.devices.buttons_override = Some(Buttons {
             deadman: hand.deadman,

@@ -13,16 +13,32 @@
 use crate::teleop::io::RigIo;
 use crate::world::devices::DriverPanics;
 use drivers::can::{BusError, CanLink, Layout, LinkEvent, VirtualBus, VirtualNode};
-use nalgebra::{Isometry3, Vector3, Vector6};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3, Vector6};
 
 /// Where the operator's hand holds the master, and its buttons.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HandInput {
     /// The handle target as an offset from the master's home, in home's axes.
     pub offset: Vector3<f64>,
+    /// The handle target's orientation relative to home's (the hand turns
+    /// the handle to correct what it sees of the peg's orientation).
+    pub rotation: UnitQuaternion<f64>,
     pub deadman: bool,
     pub trigger: bool,
     pub reindex: bool,
+}
+
+impl Default for HandInput {
+    /// At home, no button pressed.
+    fn default() -> Self {
+        HandInput {
+            offset: Vector3::zeros(),
+            rotation: UnitQuaternion::identity(),
+            deadman: false,
+            trigger: false,
+            reindex: false,
+        }
+    }
 }
 
 /// The simulation's truth after a control cycle.

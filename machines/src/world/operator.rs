@@ -38,21 +38,30 @@ pub struct HandMapping {
 }
 
 impl HandMapping {
-    /// The handle target (master base frame) for `hand`; orientation stays home's.
+    /// The handle target (master base frame) for `hand`. The forward path
+    /// turns the slave by `Ra dR_m Ra^-1` for a master turn `dR_m`, so the
+    /// hand's turn since the index, `dR_h`, asks the master for
+    /// `Ra^-1 dR_h Ra` (positions are scaled, rotations are not).
     pub fn master_target(&self, hand: &Isometry3<f64>) -> Isometry3<f64> {
         let d = hand.translation.vector - self.start_hand.translation.vector;
         let dm = self.alignment.to_master(&d) / self.scale.max(1e-9);
+        let ra = self.alignment.rotation();
+        let turn = hand.rotation * self.start_hand.rotation.inverse();
         Isometry3::from_parts(
             Translation3::from(self.home.translation.vector + dm),
-            self.home.rotation,
+            ra.inverse() * turn * ra * self.home.rotation,
         )
     }
 
-    /// The same target as an offset from home in home's own axes (what the
-    /// simulated hand aims for: `home * offset`).
+    /// The same target relative to home, in home's own axes (what the
+    /// simulated hand aims for: `home * relative`).
+    pub fn from_home(&self, hand: &Isometry3<f64>) -> Isometry3<f64> {
+        self.home.inverse() * self.master_target(hand)
+    }
+
+    /// Its position part alone.
     pub fn offset_from_home(&self, hand: &Isometry3<f64>) -> Vector3<f64> {
-        let target = self.master_target(hand);
-        (self.home.inverse() * target).translation.vector
+        self.from_home(hand).translation.vector
     }
 }
 
@@ -77,5 +86,30 @@ mod tests {
                     .to_slave(&(target.translation.vector - m.home.translation.vector));
         assert!((slave - hand.translation.vector).norm() < 1e-12);
         assert!(m.offset_from_home(&m.start_hand).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_turn_of_the_hand_turns_the_slave_by_as_much_through_the_forward_path() {
+        use nalgebra::UnitQuaternion;
+        let start = UnitQuaternion::from_euler_angles(3.0, 0.1, -0.4);
+        let m = HandMapping {
+            start_hand: Isometry3::from_parts(Translation3::new(0.5, 0.1, 0.2), start),
+            home: Isometry3::from_parts(
+                Translation3::new(0.0, 0.0, 0.2),
+                UnitQuaternion::from_euler_angles(0.0, 0.2, 0.0),
+            ),
+            alignment: Alignment::direct(0.4),
+            scale: 2.0,
+        };
+        // A 2 degree tilt of the hand, about a horizontal axis.
+        let tilt = UnitQuaternion::from_scaled_axis(Vector3::new(0.03, -0.02, 0.0));
+        let hand = Isometry3::from_parts(m.start_hand.translation, tilt * start);
+        let target = m.master_target(&hand);
+        // Forward: slave = Ra (R_m R_M0^-1) Ra^-1 R_S0.
+        let ra = m.alignment.rotation();
+        let slave = ra * (target.rotation * m.home.rotation.inverse()) * ra.inverse() * start;
+        assert!(slave.angle_to(&hand.rotation) < 1e-12);
+        let still = m.from_home(&m.start_hand);
+        assert!(still.rotation.angle() < 1e-12 && still.translation.vector.norm() < 1e-12);
     }
 }
