@@ -96,12 +96,50 @@ impl BlockedCholesky {
         Some(x)
     }
 
-    /// `A^-1 = L^-T L^-1`.
+    /// `A^-1 = L^-T L^-1`, using that `L^-1` is lower triangular: block
+    /// row `k` of `L^-1` (rows `k..k+h`) is zero right of column `k+h`, so
+    /// its forward solve and its share `(L^-1)_k^T (L^-1)_k` of the product
+    /// touch only the leading `k+h` columns (about a third of the work of
+    /// a full solve and product).
     pub fn inverse(&self) -> Option<DMatrix<f64>> {
         let n = self.l.nrows();
-        let li = self.forward(&DMatrix::identity(n, n))?;
+        let mut li = DMatrix::<f64>::zeros(n, n);
+        let mut k = 0;
+        while k < n {
+            let h = BLOCK.min(n - k);
+            let w = k + h;
+            // Rows k..w of L^-1, columns 0..w: L_kk X_k = I_k - L_k,0..k X_0..k.
+            let (done, mut xk) = li.rows_range_pair_mut(0..k, k..w);
+            let mut xk = xk.columns_mut(0, w);
+            for i in 0..h {
+                xk[(i, k + i)] = 1.0;
+            }
+            if k > 0 {
+                xk.gemm(
+                    -1.0,
+                    &self.l.view((k, 0), (h, k)),
+                    &done.columns(0, w),
+                    1.0,
+                );
+            }
+            if !self
+                .l
+                .view((k, k), (h, h))
+                .solve_lower_triangular_mut(&mut xk)
+            {
+                return None;
+            }
+            k = w;
+        }
         let mut out = DMatrix::zeros(n, n);
-        out.gemm(1.0, &li.transpose(), &li, 0.0);
+        let mut k = 0;
+        while k < n {
+            let w = (k + BLOCK).min(n);
+            let rows = li.view((k, 0), (w - k, w));
+            let mut o = out.view_mut((0, 0), (w, w));
+            o.gemm(1.0, &rows.transpose(), &rows, 1.0);
+            k = w;
+        }
         Some(out)
     }
 }
