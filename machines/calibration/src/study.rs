@@ -28,9 +28,11 @@ use crate::pinhole::CameraVector;
 use crate::pipeline::{CalibrationData, linear_seed};
 use crate::sim::{SimConfig, SimScene};
 use crate::sim_robot::RobotErrorSpec;
-use crate::world_model::WorldPointModel;
+use crate::world_model::{WorldPointModel, world_covariance};
+use nalgebra::{DVector, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
 use serde::Serialize;
 
 /// What to run.
@@ -196,16 +198,7 @@ pub fn trial(
     )?;
     let learned = calibrate_offline(&data, &config.offline)?;
     let b = &learned.calibration.bundle;
-    let mut covered = 0;
-    let mut parameters = 0;
-    for (j, t) in truth.iter().enumerate() {
-        for k in 0..10 {
-            parameters += 1;
-            if (b.cameras[j][k] - t[k]).abs() <= 2.0 * b.camera_sigma(j, k) {
-                covered += 1;
-            }
-        }
-    }
+    let (covered, parameters) = coverage(b, &truth);
     let chosen = &learned.selection.chosen;
     Ok(Trial {
         rms,
@@ -222,6 +215,63 @@ pub fn trial(
         learned_rms: chosen.robot_rms.map(|e| e.value),
         learned_coherence: chosen.coherence.map(|e| e.value),
     })
+}
+
+/// Camera parameters within two reported standard deviations of the
+/// truth, and in all.
+pub fn coverage(b: &BundleResult, truth: &[CameraVector]) -> (usize, usize) {
+    let mut covered = 0;
+    let mut parameters = 0;
+    for (j, t) in truth.iter().enumerate() {
+        for k in 0..10 {
+            parameters += 1;
+            if (b.cameras[j][k] - t[k]).abs() <= 2.0 * b.camera_sigma(j, k) {
+                covered += 1;
+            }
+        }
+    }
+    (covered, parameters)
+}
+
+/// The covariance checked where the model is right: the arm's error is
+/// drawn from the correlated prior itself (RMS `rms`, coherence
+/// `coherence`, over the scene's own points and kinematic blocks), and the
+/// bundle is given those hyperparameters. Returns the camera parameters
+/// within 2 sigma of the truth, and in all; over many seeds the share is
+/// about 95% when the Laplace covariance is the estimator's (module docs
+/// of [`crate::bundle`]), whatever the physical arm does.
+pub fn prior_draw_coverage(
+    config: &StudyConfig,
+    rms: f64,
+    coherence: f64,
+    seed: u64,
+) -> Result<(usize, usize), CalibrationError> {
+    let mut scene = scene(config, rms, coherence, seed);
+    let model = WorldPointModel::Correlated {
+        coherence_length: coherence,
+    };
+    let blocks = scene.point_covariances();
+    let s = rms / prior_rms(&blocks);
+    let k = world_covariance(&scene.measured_points(), &blocks, model)
+        .ok_or(CalibrationError::SingularCurvature)?
+        * (s * s);
+    let l = k
+        .cholesky()
+        .ok_or(CalibrationError::CovarianceNotPositiveDefinite(
+            "world-point covariance",
+        ))?
+        .unpack();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x9e37);
+    let z = DVector::from_fn(l.nrows(), |_, _| StandardNormal.sample(&mut rng));
+    let e = l * z;
+    for (i, p) in scene.points.iter_mut().enumerate() {
+        p.truth = p.measured + Vector3::new(e[3 * i], e[3 * i + 1], e[3 * i + 2]);
+    }
+    let obs = scene.synthetic_observations(config.image_sigma, seed ^ 0x5eed);
+    let data = scene_data(&scene, &obs);
+    let start: Vec<CameraVector> = linear_seed(&data)?.iter().map(|l| l.params).collect();
+    let b = bundle(&data, &start, model, s, &config.offline.hyper.lm)?;
+    Ok(coverage(&b, &scene.true_cameras()))
 }
 
 /// Summarise trials of one cell.

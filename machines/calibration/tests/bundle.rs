@@ -294,3 +294,21 @@ fn a_rescaled_prior_gives_the_bundle_of_the_scaled_blocks() {
         }
     }
 }
+
+#[test]
+fn the_reported_covariance_covers_the_truth_when_the_prior_is_right() {
+    // The arm's error drawn from the correlated prior itself, the bundle
+    // given its hyperparameters: the 2-sigma intervals of the camera
+    // parameters hold the truth about 95% of the time (30 arms, 900
+    // parameters, strongly correlated within an arm).
+    use calibration::study::{StudyConfig, prior_draw_coverage};
+    let config = StudyConfig::full();
+    let (mut covered, mut all) = (0, 0);
+    for seed in 1..=30 {
+        let (c, n) = prior_draw_coverage(&config, 3e-3, 0.5, seed).unwrap();
+        covered += c;
+        all += n;
+    }
+    let share = covered as f64 / all as f64;
+    assert!((0.85..=0.99).contains(&share), "2-sigma coverage {share}");
+}
