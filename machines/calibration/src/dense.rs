@@ -46,8 +46,17 @@ impl BlockedCholesky {
                 }
                 let l21 = l21t.transpose();
                 a.view_mut((k + b, k), (rest, b)).copy_from(&l21);
-                let mut a22 = a.view_mut((k + b, k + b), (rest, rest));
-                a22.gemm(-1.0, &l21, &l21t, 1.0);
+                // Only the lower triangle of the trailing matrix is read
+                // later: update it a panel of columns at a time, each panel
+                // from its diagonal down (about half the work of the full
+                // square product).
+                let mut j = 0;
+                while j < rest {
+                    let w = BLOCK.min(rest - j);
+                    let mut a22 = a.view_mut((k + b + j, k + b + j), (rest - j, w));
+                    a22.gemm(-1.0, &l21.rows(j, rest - j), &l21t.columns(j, w), 1.0);
+                    j += w;
+                }
             }
             k += b;
         }
@@ -115,12 +124,7 @@ impl BlockedCholesky {
                 xk[(i, k + i)] = 1.0;
             }
             if k > 0 {
-                xk.gemm(
-                    -1.0,
-                    &self.l.view((k, 0), (h, k)),
-                    &done.columns(0, w),
-                    1.0,
-                );
+                xk.gemm(-1.0, &self.l.view((k, 0), (h, k)), &done.columns(0, w), 1.0);
             }
             if !self
                 .l
