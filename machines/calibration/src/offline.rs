@@ -2,8 +2,11 @@
 //! --observations` runs it: linear seed, robust gate ([`crate::robust`]),
 //! hyperparameters and model learned from the kept data
 //! ([`crate::hyper`]), and a last gate with the chosen model (a point the
-//! loose fit tolerated may not fit the learned one; the model is then
-//! refitted with the same hyperparameters).
+//! loose fit tolerated may not fit the learned one). When that gate changes
+//! the kept set, the hyperparameters and the model are learned again on
+//! the new set and it gates again ([`MAX_RELEARN`] times at most; then the
+//! last set is refitted with the hyperparameters it has): hyperparameters
+//! learned with an outlier still in are inflated by it.
 
 use crate::bundle::BundleInput;
 use crate::error::CalibrationError;
@@ -12,6 +15,7 @@ use crate::linear::LinearCalibration;
 use crate::pipeline::{Calibration, CalibrationData, linear_seed};
 use crate::robust::{self, GateConfig, GateReport};
 use crate::tip::gate::chi_square_2dof;
+use crate::world_model::WorldPrior;
 use nalgebra::Matrix3;
 
 /// What to do.
@@ -44,6 +48,10 @@ pub struct OfflineResult {
     pub kept: CalibrationData,
 }
 
+/// How many times the hyperparameters are learned again when the last
+/// gate changes the kept set.
+pub const MAX_RELEARN: usize = 2;
+
 /// The world blocks the chosen model used (the prior times `s^2`).
 fn scaled_blocks(data: &CalibrationData, selection: &Selection) -> Vec<Matrix3<f64>> {
     let s = selection.chosen.scale.map_or(0.0, |e| e.value);
@@ -57,7 +65,7 @@ pub fn calibrate_offline(
 ) -> Result<OfflineResult, CalibrationError> {
     let linear: Vec<LinearCalibration> = linear_seed(data)?;
     let seed: Vec<_> = linear.iter().map(|l| l.params).collect();
-    let (keep, mut gate) = match &config.gate {
+    let (mut keep, mut gate) = match &config.gate {
         Some(g) => robust::iterated_gate(data, &seed, g, &config.hyper.lm)?,
         None => (
             vec![true; data.observations.len()],
@@ -71,18 +79,48 @@ pub fn calibrate_offline(
     let mut kept = robust::kept(data, &keep);
     let mut selection = hyper::select(&kept, config.choice, &seed, &config.hyper)?;
     if let Some(g) = &config.gate {
-        let blocks = scaled_blocks(data, &selection);
-        let verdict = robust::gate_against(
-            &selection.chosen.bundle,
-            data,
-            &blocks,
-            chi_square_2dof(g.probability),
-        )?;
-        let last: Vec<bool> = verdict.iter().map(Option::is_none).collect();
-        if last != keep {
-            gate.rejected = verdict.into_iter().flatten().collect();
+        // Gate with the chosen model; when that changes the kept set, learn
+        // the hyperparameters again on the new set (ones learned with an
+        // outlier still in are inflated by it) and gate again, until the
+        // set settles or MAX_RELEARN rounds have run.
+        let mut relearned = 0;
+        loop {
+            let blocks = scaled_blocks(data, &selection);
+            let fit = &selection.chosen.bundle;
+            let inn = robust::innovations(fit, data, &blocks, chi_square_2dof(g.probability))?;
+            let mut last: Vec<bool> = inn.iter().map(|(_, inside)| *inside).collect();
+            // A point whose bad view two good ones cannot outvote: its
+            // neighbours under the learned prior say which view to drop.
+            if let Some(prior) = WorldPrior::new(&data.world, &blocks, fit.model)? {
+                let priors = robust::conditional_priors(fit, &data.world, &prior);
+                robust::swap_views(fit, data, &priors, &mut last);
+            }
+            if last == keep {
+                gate.rejected = inn
+                    .into_iter()
+                    .zip(&keep)
+                    .filter(|(_, k)| !**k)
+                    .map(|((r, _), _)| r)
+                    .collect();
+                break;
+            }
+            gate.rejected = inn
+                .into_iter()
+                .zip(&last)
+                .filter(|(_, k)| !**k)
+                .map(|((r, _), _)| r)
+                .collect();
             gate.rounds += 1;
-            kept = robust::kept(data, &last);
+            keep = last;
+            kept = robust::kept(data, &keep);
+            if relearned < MAX_RELEARN {
+                relearned += 1;
+                let warm = selection.chosen.bundle.cameras.clone();
+                selection = hyper::select(&kept, config.choice, &warm, &config.hyper)?;
+                continue;
+            }
+            // Out of rounds: the last set, refitted with the hyperparameters
+            // learned before it.
             let chosen = &selection.chosen;
             selection.chosen.bundle = crate::bundle::bundle_adjust(
                 &BundleInput {
@@ -95,6 +133,7 @@ pub fn calibrate_offline(
                 },
                 &config.hyper.lm,
             )?;
+            break;
         }
     }
     Ok(OfflineResult {

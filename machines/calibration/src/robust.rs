@@ -122,6 +122,21 @@ pub fn gate_against(
     blocks: &[Matrix3<f64>],
     chi2: f64,
 ) -> Result<Vec<Option<Rejection>>, CalibrationError> {
+    Ok(innovations(fit, data, blocks, chi2)?
+        .into_iter()
+        .map(|(r, inside)| (!inside).then_some(r))
+        .collect())
+}
+
+/// Every observation's innovation against `fit` (as [`gate_against`]), as
+/// a [`Rejection`] record whether or not it is rejected, with whether it
+/// lies inside the gate.
+pub fn innovations(
+    fit: &BundleResult,
+    data: &CalibrationData,
+    blocks: &[Matrix3<f64>],
+    chi2: f64,
+) -> Result<Vec<(Rejection, bool)>, CalibrationError> {
     let cov = fit
         .covariance()
         .ok_or(CalibrationError::SingularCurvature)?;
@@ -136,13 +151,14 @@ pub fn gate_against(
             let camera: &CameraVector = &fit.cameras[o.camera];
             let point = fit.points[o.point];
             let Some(p) = pinhole::project_with_jacobians(camera, &point) else {
-                return Some(Rejection {
+                let r = Rejection {
                     observation: index,
                     point: o.point,
                     camera: o.camera,
                     residual: f64::INFINITY,
                     distance2: f64::INFINITY,
-                });
+                };
+                return (r, false);
             };
             let (cj, pi) = (10 * o.camera, nc + 3 * o.point);
             let scc: SMatrix<f64, 10, 10> = cov.fixed_view::<10, 10>(cj, cj).into_owned();
@@ -158,15 +174,52 @@ pub fn gate_against(
             s += Matrix2::identity() * sigma2;
             let m = Vector2::from(o.pixel);
             let d = gate(&m, &p.point, &s, chi2);
-            (!d.accepted).then(|| Rejection {
+            let r = Rejection {
                 observation: index,
                 point: o.point,
                 camera: o.camera,
                 residual: (m - p.point).norm(),
                 distance2: d.distance2,
-            })
+            };
+            (r, d.accepted)
         })
         .collect())
+}
+
+/// Each point's prior with the other points given, under the world prior
+/// `prior` (scaled as the fit used it) and the fit's adjusted points: the
+/// reading minus the offset its neighbours predict, `X_i - m_i` with
+/// `m_i = -P_ii^-1 sum_(j != i) P_ij d_j`, `d = X - X^`, and covariance
+/// `P_ii^-1` (`P = S_X^-1`). For the uncorrelated model it is the point's
+/// own reading and block. What tells a point's bad view from its good ones
+/// when two views agree either way (step 4): the arm errs smoothly, so the
+/// neighbours say where the point is far better than its own reading.
+pub fn conditional_priors(
+    fit: &BundleResult,
+    world: &[Vector3<f64>],
+    prior: &crate::world_model::WorldPrior,
+) -> Vec<(Vector3<f64>, Matrix3<f64>)> {
+    let n = world.len();
+    let d = nalgebra::DVector::from_iterator(
+        3 * n,
+        world
+            .iter()
+            .zip(&fit.points)
+            .flat_map(|(x, xh)| (x - xh).iter().copied().collect::<Vec<_>>()),
+    );
+    let pd = prior.information.apply(&d);
+    let dense = prior.information.to_dense();
+    (0..n)
+        .map(|i| {
+            let pii: Matrix3<f64> = dense.fixed_view::<3, 3>(3 * i, 3 * i).into_owned();
+            let di: Vector3<f64> = d.fixed_rows::<3>(3 * i).into_owned();
+            let rest: Vector3<f64> = pd.fixed_rows::<3>(3 * i).into_owned() - pii * di;
+            match pii.try_inverse() {
+                Some(c) => (world[i] + c * rest, c),
+                None => (world[i], Matrix3::identity()),
+            }
+        })
+        .collect()
 }
 
 /// `data` with only the observations whose `keep` is true.
@@ -244,7 +297,13 @@ pub fn iterated_gate(
             .filter_map(|(v, _)| v)
             .collect();
         if next == keep {
-            if swap_views(&fit, data, &loose, &mut keep) {
+            let priors: Vec<_> = data
+                .world
+                .iter()
+                .copied()
+                .zip(loose.iter().copied())
+                .collect();
+            if swap_views(&fit, data, &priors, &mut keep) {
                 continue;
             }
             report.settled = true;
@@ -304,16 +363,17 @@ fn point_cost(
     cost(&x)
 }
 
-/// Step 4 of the module docs; whether anything was swapped.
-fn swap_views(
+/// Step 4 of the module docs; whether anything was swapped. `priors[i]`
+/// is point `i`'s prior (mean, covariance) with the other points given.
+pub fn swap_views(
     fit: &BundleResult,
     data: &CalibrationData,
-    blocks: &[Matrix3<f64>],
+    priors: &[(Vector3<f64>, Matrix3<f64>)],
     keep: &mut [bool],
 ) -> bool {
     let sigma2 = data.image_sigma * data.image_sigma;
     let mut changed = false;
-    for (i, (x0, block)) in data.world.iter().zip(blocks).enumerate() {
+    for (i, (x0, block)) in priors.iter().enumerate() {
         let views: Vec<usize> = (0..data.observations.len())
             .filter(|&k| data.observations[k].point == i)
             .collect();

@@ -126,34 +126,53 @@ fn every_planted_outlier_is_reported_and_the_result_barely_moves() {
     let (bad, planted) = plant_outliers(&obs, 0.05, 9);
     assert_eq!(planted.len(), 6);
     let dirty = calibrate_offline(&scene_data(&s, &bad), &config).unwrap();
-    let reported: Vec<usize> = dirty.gate.rejected.iter().map(|r| r.observation).collect();
-    // Every planted outlier's point has a view rejected. (Not always the
-    // planted view itself: when the bad view's error lies along the
-    // epipolar line of one good view, the point's two remaining views
-    // agree either way and only the robot's reading can tell; see the
-    // report.)
-    let flagged: Vec<usize> = dirty.gate.rejected.iter().map(|r| r.point).collect();
-    for k in &planted {
+    // Every planted outlier is reported, by its index and its camera.
+    for &k in &planted {
+        let r = dirty.gate.rejected.iter().find(|r| r.observation == k);
         assert!(
-            flagged.contains(&bad[*k].point),
-            "outlier {k} not reported: {reported:?}"
+            r.is_some_and(|r| r.camera == bad[k].camera && r.point == bad[k].point),
+            "outlier {k} (camera {}) not reported: {:?}",
+            bad[k].camera,
+            dirty.gate.rejected
         );
     }
-    let exact = planted.iter().filter(|k| reported.contains(k)).count();
-    assert!(exact + 1 >= planted.len(), "{planted:?} vs {reported:?}");
     let r = dirty.gate.rejected[0];
     assert_eq!(
         (r.point, r.camera),
         (bad[r.observation].point, bad[r.observation].camera)
     );
     assert!(r.residual > 2.0, "{r:?}");
-    let (a, b) = (
+    // Nothing of the outliers is left in the result: it is the calibration
+    // of the clean data without the planted views.
+    assert_eq!(
+        dirty.gate.rejected.len(),
+        planted.len(),
+        "no false rejections"
+    );
+    let without: Vec<_> = obs
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !planted.contains(k))
+        .map(|(_, o)| *o)
+        .collect();
+    let reference = calibrate_offline(&scene_data(&s, &without), &config).unwrap();
+    let (a, b, r) = (
         dfx(&clean.calibration.bundle.cameras),
         dfx(&dirty.calibration.bundle.cameras),
+        dfx(&reference.calibration.bundle.cameras),
     );
     assert!(
-        (b - a).abs() <= 0.1 * a.max(1.0),
-        "clean {a} px, with outliers {b} px"
+        (b - r).abs() <= 0.01 * r,
+        "without the planted views {r} px, with outliers {b} px"
+    );
+    // Losing 5% of the views moves it by much less than its uncertainty.
+    let sigma = (0..3)
+        .map(|j| dirty.calibration.bundle.camera_sigma(j, 0))
+        .sum::<f64>()
+        / 3.0;
+    assert!(
+        (b - a).abs() <= 0.25 * sigma,
+        "clean {a} px, with outliers {b} px, sigma {sigma} px"
     );
     // More than 5% rejected: a warning.
     let (worse, _) = plant_outliers(&obs, 0.15, 10);
