@@ -56,15 +56,17 @@ fn main() {
     if args.iter().any(|a| a == "outliers") {
         println!("5% gross outliers (5-20 px), 3 mm robot, 0.5 m coherence:\n");
         println!(
-            "| seed | clean |dfx| | with outliers | planted | missed | false rejections |\n|---|---|---|---|---|---|"
+            "| seed | clean |dfx| | with outliers | change | clean without the planted views | planted | missed | false rejections |\n|---|---|---|---|---|---|---|---|"
         );
         for &seed in &config.seeds {
             let o = study::outlier_trial(&config, 3e-3, 0.5, seed, 0.05).expect("outlier trial");
             println!(
-                "| {} | {:.1} | {:.1} | {} | {} | {} |",
+                "| {} | {:.1} | {:.1} | {:+.0}% | {:.1} | {} | {} | {} |",
                 o.seed,
                 o.dfx_clean,
                 o.dfx_with_outliers,
+                100.0 * (o.dfx_with_outliers / o.dfx_clean - 1.0),
+                o.dfx_without_planted,
                 o.planted.len(),
                 o.missed.len(),
                 o.false_rejections

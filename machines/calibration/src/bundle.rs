@@ -58,6 +58,27 @@
 //! de-normalisation (the thesis does the same for its final covariances,
 //! section 4.4.4). The parameter covariance is `(J^T S^-1 J)^-1` at the
 //! solution.
+//!
+//! # What the covariance is
+//!
+//! [`BundleResult::camera_covariances`] are the camera blocks of `H^-1`,
+//! `H = J^T S^-1 J` at the solution: the Laplace (Gauss-Newton) posterior
+//! covariance of the cameras with flat priors on them and the true world
+//! points integrated out under the world prior `S_X` (section 4.4.4's
+//! covariance, with the points adjusted). The images alone fix the points
+//! only up to a similarity (and, with three cameras of ten parameters,
+//! a few projective modes that move the intrinsics); along those modes the
+//! cameras' error is the arm's error, and its size comes from `S_X` alone.
+//! So the covariance is the estimator's own, and 2-sigma intervals hold the
+//! truth about 95% of the time, when `S_X` is the arm's real error
+//! distribution and the image noise is `sigma`: `tests/bundle.rs` checks
+//! this with the arm's error drawn from the correlated prior. It leaves
+//! out (a) the uncertainty of learned hyperparameters ([`crate::hyper`]:
+//! along the evidence's ridge, measured to widen sigma by a few percent at
+//! most) and (b) any misfit between the prior's shape and how a real arm
+//! errs, which is what the simulation study ([`crate::study`]) measures.
+//! For the fixed model it is `A^-1`, the images alone, which ignores the
+//! robot's error altogether and is over-confident whenever the arm errs.
 
 use crate::dense::BlockedCholesky;
 use crate::error::{self, CalibrationError};

@@ -399,6 +399,9 @@ pub struct OutlierTrial {
     pub seed: u64,
     pub dfx_clean: f64,
     pub dfx_with_outliers: f64,
+    /// The clean observations without the planted ones: what a perfect
+    /// gate leaves.
+    pub dfx_without_planted: f64,
     pub planted: Vec<usize>,
     /// Planted outliers the gate did not report.
     pub missed: Vec<usize>,
@@ -421,11 +424,26 @@ pub fn outlier_trial(
     let clean = calibrate_offline(&scene_data(&scene, &obs), &config.offline)?;
     let (bad, planted) = plant_outliers(&obs, fraction, seed ^ 0xbad);
     let dirty = calibrate_offline(&scene_data(&scene, &bad), &config.offline)?;
-    let reported: Vec<usize> = dirty.gate.rejected.iter().map(|r| r.observation).collect();
+    let without: Vec<Observation> = obs
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !planted.contains(k))
+        .map(|(_, o)| *o)
+        .collect();
+    let reference = calibrate_offline(&scene_data(&scene, &without), &config.offline)?;
+    // Reported: by its index, and with the planted observation's camera.
+    let reported: Vec<usize> = dirty
+        .gate
+        .rejected
+        .iter()
+        .filter(|r| bad.get(r.observation).is_some_and(|o| o.camera == r.camera))
+        .map(|r| r.observation)
+        .collect();
     Ok(OutlierTrial {
         seed,
         dfx_clean: dfx(&clean.calibration.bundle.cameras, &truth),
         dfx_with_outliers: dfx(&dirty.calibration.bundle.cameras, &truth),
+        dfx_without_planted: dfx(&reference.calibration.bundle.cameras, &truth),
         missed: planted
             .iter()
             .copied()
