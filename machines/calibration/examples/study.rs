@@ -34,7 +34,7 @@ fn main() {
     let t = std::time::Instant::now();
     let cells = study::run(&config, |c| {
         eprintln!(
-            "{:.1} mm, {:.1} m: learned {:.1} px, oracle {:.1}, fixed {:.1}, uncorrelated {:.1}, coverage {:.0}% ({:.0?})",
+            "{:.1} mm, {:.1} m: learned {:.1} px, oracle {:.1}, fixed {:.1}, uncorrelated {:.1}, coverage {:.0}% (oracle {:.0}%) ({:.0?})",
             c.rms * 1e3,
             c.coherence,
             c.dfx_learned,
@@ -42,6 +42,7 @@ fn main() {
             c.dfx_fixed,
             c.dfx_uncorrelated,
             100.0 * c.coverage,
+            100.0 * c.coverage_oracle,
             t.elapsed()
         )
     })

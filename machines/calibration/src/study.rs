@@ -17,7 +17,10 @@
 //!
 //! `|dfx|` is the mean over cameras of `|fx - fx_true|`; coverage is the
 //! share of all camera parameters within two reported standard deviations
-//! of the truth.
+//! of the truth, for the learned model and, to tell the covariance's
+//! misses from the learned hyperparameters', for the oracle.
+//! [`prior_draw_coverage`] checks the covariance alone, with the arm's
+//! error drawn from the prior.
 
 use crate::bundle::{BundleInput, BundleResult, Observation, bundle_adjust};
 use crate::error::CalibrationError;
@@ -77,6 +80,10 @@ pub struct Trial {
     /// Camera parameters of the learned model within 2 sigma, and in all.
     pub covered: usize,
     pub parameters: usize,
+    /// The same for the oracle (the correlated model at the true
+    /// hyperparameters): whether the misses are the covariance's or the
+    /// learned hyperparameters'.
+    pub covered_oracle: usize,
     pub chosen: String,
     pub learned_rms: Option<f64>,
     pub learned_coherence: Option<f64>,
@@ -93,6 +100,7 @@ pub struct Cell {
     pub dfx_learned: f64,
     pub dfx_oracle: f64,
     pub coverage: f64,
+    pub coverage_oracle: f64,
     /// How often each model was chosen: fixed, uncorrelated, correlated.
     pub chosen: [usize; 3],
 }
@@ -199,6 +207,7 @@ pub fn trial(
     let learned = calibrate_offline(&data, &config.offline)?;
     let b = &learned.calibration.bundle;
     let (covered, parameters) = coverage(b, &truth);
+    let (covered_oracle, _) = coverage(&oracle, &truth);
     let chosen = &learned.selection.chosen;
     Ok(Trial {
         rms,
@@ -211,6 +220,7 @@ pub fn trial(
         dfx_oracle: dfx(&oracle.cameras, &truth),
         covered,
         parameters,
+        covered_oracle,
         chosen: chosen.model.name().into(),
         learned_rms: chosen.robot_rms.map(|e| e.value),
         learned_coherence: chosen.coherence.map(|e| e.value),
@@ -297,6 +307,8 @@ pub fn cell(trials: &[Trial]) -> Cell {
         dfx_oracle: mean(|t| t.dfx_oracle),
         coverage: trials.iter().map(|t| t.covered).sum::<usize>() as f64
             / trials.iter().map(|t| t.parameters).sum::<usize>().max(1) as f64,
+        coverage_oracle: trials.iter().map(|t| t.covered_oracle).sum::<usize>() as f64
+            / trials.iter().map(|t| t.parameters).sum::<usize>().max(1) as f64,
         chosen,
     }
 }
@@ -325,7 +337,7 @@ pub fn run(
 /// The table as Markdown, with each target's verdict.
 pub fn table_markdown(cells: &[Cell]) -> String {
     let mut s = String::from(
-        "| robot RMS mm | coherence m | fixed | uncorrelated | learned | oracle | learned/oracle | learned/best baseline | 2-sigma coverage | chosen f/u/c | targets |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| robot RMS mm | coherence m | fixed | uncorrelated | learned | oracle | learned/oracle | learned/best baseline | 2-sigma coverage | oracle's coverage | chosen f/u/c | targets |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for c in cells {
         let ok = c.meets_targets();
@@ -345,7 +357,7 @@ pub fn table_markdown(cells: &[Cell]) -> String {
             )
         };
         s.push_str(&format!(
-            "| {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.0}% | {}/{}/{} | {} |\n",
+            "| {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.0}% | {:.0}% | {}/{}/{} | {} |\n",
             c.rms * 1e3,
             c.coherence,
             c.dfx_fixed,
@@ -355,6 +367,7 @@ pub fn table_markdown(cells: &[Cell]) -> String {
             c.oracle_ratio(),
             c.baseline_ratio(),
             100.0 * c.coverage,
+            100.0 * c.coverage_oracle,
             c.chosen[0],
             c.chosen[1],
             c.chosen[2],
