@@ -32,6 +32,13 @@
 //!   ones), leaving the point system `C - B^T A^-1 B`, dense, factored by
 //!   the blocked Cholesky of [`crate::dense`].
 //!
+//! The correlated model's point system changes little from one LM step to
+//! the next, so a step first tries conjugate gradients preconditioned by
+//! the last factorisation (a few matrix-vector products, no new `O(n^3)`
+//! factorisation) and factors afresh only when they do not converge
+//! within [`PCG_ITERATIONS`]; the final covariance and `ln det H` always
+//! come from a fresh factorisation at the solution.
+//!
 //! [`LinearSolver::Dense`] factors the whole matrix instead; it is the
 //! reference the structured solver is tested and benchmarked against.
 //! The same reduction at the solution gives the cameras' covariance and
@@ -87,6 +94,14 @@ use crate::pinhole::{self, CameraVector};
 use crate::world_model::{WorldPointModel, WorldPrior};
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+
+/// Conjugate-gradient iterations tried on a stale factorisation before
+/// the point system is factored afresh.
+pub const PCG_ITERATIONS: usize = 12;
+/// The preconditioned residual, relative to the step, at which a
+/// conjugate-gradient step counts as solved.
+pub const PCG_TOLERANCE: f64 = 1e-11;
 
 /// The thesis's image noise, pixels (section 4.5.1: sigma ~ 0.1 px).
 pub const THESIS_IMAGE_SIGMA: f64 = 0.1;
@@ -179,6 +194,9 @@ pub struct BundleProblem {
     /// Whether `S_X^-1` couples points (the correlated model).
     dense_prior: bool,
     solver: LinearSolver,
+    /// The last factored point system of the correlated model, the
+    /// preconditioner of the next steps (module docs).
+    preconditioner: RefCell<Option<BlockedCholesky>>,
 }
 
 impl BundleProblem {
@@ -248,6 +266,7 @@ impl BundleProblem {
             prior,
             dense_prior: matches!(input.model, WorldPointModel::Correlated { .. }),
             solver: LinearSolver::default(),
+            preconditioner: RefCell::new(None),
         })
     }
 
@@ -314,13 +333,38 @@ impl BundleProblem {
                     .fixed_rows_mut::<10>(10 * j)
                     .copy_from(&chol.solve(&gc.fixed_rows::<10>(10 * j)));
             }
-            let mut s = h.view((nc, nc), (np3, np3)).clone_owned();
+            let bt = b.transpose();
+            let rhs = gp - &bt * &ainv_gc;
+            let c = h.view((nc, nc), (np3, np3));
+            if !covariance {
+                // The point system changes little from one step to the
+                // next: conjugate gradients preconditioned by the last
+                // factorisation usually solve it in a few products.
+                let stale = self.preconditioner.borrow();
+                let apply = |v: &DVector<f64>| -> DVector<f64> {
+                    let mut out = c * v;
+                    for i in 0..np3 {
+                        out[i] += (damping - 1.0) * c[(i, i)] * v[i];
+                    }
+                    out - &bt * (&ainv_b * v)
+                };
+                if let Some(dp) = stale.as_ref().and_then(|m| pcg(&apply, &rhs, m)) {
+                    let dc = &ainv_gc - &ainv_b * &dp;
+                    let mut step = DVector::zeros(nc + np3);
+                    step.rows_mut(0, nc).copy_from(&dc);
+                    step.rows_mut(nc, np3).copy_from(&dp);
+                    return Some(Reduced {
+                        step,
+                        ln_det: f64::NAN,
+                        camera_covariance: None,
+                    });
+                }
+            }
+            let mut s = c.clone_owned();
             for i in 0..np3 {
                 s[(i, i)] *= damping;
             }
-            let bt = b.transpose();
             s.gemm(-1.0, &bt, &ainv_b, 1.0);
-            let rhs = gp - &bt * &ainv_gc;
             let chol = BlockedCholesky::new(s)?;
             let dp = chol.solve(&rhs)?;
             let dc = &ainv_gc - &ainv_b * &dp;
@@ -340,9 +384,13 @@ impl BundleProblem {
             let mut step = DVector::zeros(nc + np3);
             step.rows_mut(0, nc).copy_from(&dc);
             step.rows_mut(nc, np3).copy_from(&dp);
+            let ln_det = ln_det + chol.ln_det();
+            if !covariance {
+                *self.preconditioner.borrow_mut() = Some(chol);
+            }
             return Some(Reduced {
                 step,
-                ln_det: ln_det + chol.ln_det(),
+                ln_det,
                 camera_covariance,
             });
         }
@@ -537,6 +585,40 @@ impl BundleProblem {
         }
         Some((ss / self.observations.len().max(1) as f64).sqrt())
     }
+}
+
+/// Solve `S x = r` (`apply` computes `S v`) by conjugate gradients
+/// preconditioned by the factorisation `m` of a nearby matrix; `None` when
+/// [`PCG_ITERATIONS`] do not bring the preconditioned residual below
+/// [`PCG_TOLERANCE`] of the solution.
+fn pcg(
+    apply: &dyn Fn(&DVector<f64>) -> DVector<f64>,
+    r0: &DVector<f64>,
+    m: &BlockedCholesky,
+) -> Option<DVector<f64>> {
+    let mut x = m.solve(r0)?;
+    let mut r = r0 - apply(&x);
+    let mut z = m.solve(&r)?;
+    let mut p = z.clone();
+    let mut rz = r.dot(&z);
+    for _ in 0..PCG_ITERATIONS {
+        if z.norm() <= PCG_TOLERANCE * x.norm() {
+            return Some(x);
+        }
+        let sp = apply(&p);
+        let psp = p.dot(&sp);
+        if !(psp > 0.0) {
+            return None;
+        }
+        let alpha = rz / psp;
+        x.axpy(alpha, &p, 1.0);
+        r.axpy(-alpha, &sp, 1.0);
+        z = m.solve(&r)?;
+        let rz_next = r.dot(&z);
+        p = &z + &p * (rz_next / rz);
+        rz = rz_next;
+    }
+    (z.norm() <= PCG_TOLERANCE * x.norm()).then_some(x)
 }
 
 impl LeastSquaresProblem for BundleProblem {
