@@ -80,9 +80,8 @@
 //! truth about 95% of the time, when `S_X` is the arm's real error
 //! distribution and the image noise is `sigma`: `tests/bundle.rs` checks
 //! this with the arm's error drawn from the correlated prior. It leaves
-//! out (a) the uncertainty of learned hyperparameters ([`crate::hyper`]:
-//! along the evidence's ridge, measured to widen sigma by a few percent at
-//! most) and (b) any misfit between the prior's shape and how a real arm
+//! out (a) the uncertainty of learned hyperparameters (small:
+//! [`crate::hyper`]) and (b) any misfit between the prior's shape and how a real arm
 //! errs, which is what the simulation study ([`crate::study`]) measures.
 //! For the fixed model it is `A^-1`, the images alone, which ignores the
 //! robot's error altogether and is over-confident whenever the arm errs.

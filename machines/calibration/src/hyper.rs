@@ -31,6 +31,13 @@
 //! Laplace one: the inverse of the negated second derivatives of `ln Z` in
 //! `(ln s, ln lambda)` by central differences, so an estimate is reported
 //! as a value with the standard deviation of its logarithm (a factor).
+//! When the learned coherence length is long against the workcell, only
+//! about `s^2 / lambda` is determined (the exponential kernel's short-range
+//! slope): `ln s` and `ln lambda` are then strongly correlated and each
+//! factor alone looks wide. The cameras hardly move along that ridge, so
+//! the hyperparameters' uncertainty adds little to theirs (law of total
+//! variance, to first order); the bundle's covariance leaves it out
+//! ([`crate::bundle`] module docs).
 //!
 //! # Choosing the model
 //!

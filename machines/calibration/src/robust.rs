@@ -28,9 +28,15 @@
 //! Taking the worst first matters: a gross outlier drags the fit, so at
 //! first good observations near it (the same point in the other cameras)
 //! look bad too. Removing only the worst, then testing everything again
-//! (rejected ones included), readmits those once the drag is gone. [`crate::offline`] then learns the
-//! hyperparameters on the kept set and gates once more with the chosen
-//! model ([`gate_against`]).
+//! (rejected ones included), readmits those once the drag is gone.
+//! [`crate::offline`] then learns the hyperparameters on the kept set and
+//! gates once more with the chosen model ([`innovations`]), with step 4
+//! done again under that model's prior: each point's prior given its
+//! neighbours ([`conditional_priors`]), which for a smoothly erring arm
+//! pins the point far better than its own reading, so it tells the bad
+//! view from a good one even when the bad view's error lies along the
+//! epipolar line of a good one (the two remaining views then agree either
+//! way).
 
 use crate::bundle::{BundleInput, BundleResult, Observation, bundle_adjust};
 use crate::error::CalibrationError;
