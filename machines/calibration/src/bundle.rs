@@ -606,7 +606,7 @@ fn pcg(
         }
         let sp = apply(&p);
         let psp = p.dot(&sp);
-        if !(psp > 0.0) {
+        if psp.is_nan() || psp <= 0.0 {
             return None;
         }
         let alpha = rz / psp;
