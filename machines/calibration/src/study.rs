@@ -17,7 +17,10 @@
 //!
 //! `|dfx|` is the mean over cameras of `|fx - fx_true|`; coverage is the
 //! share of all camera parameters within two reported standard deviations
-//! of the truth.
+//! of the truth, for the learned model and, to tell the covariance's
+//! misses from the learned hyperparameters', for the oracle.
+//! [`prior_draw_coverage`] checks the covariance alone, with the arm's
+//! error drawn from the prior.
 
 use crate::bundle::{BundleInput, BundleResult, Observation, bundle_adjust};
 use crate::error::CalibrationError;
@@ -28,9 +31,11 @@ use crate::pinhole::CameraVector;
 use crate::pipeline::{CalibrationData, linear_seed};
 use crate::sim::{SimConfig, SimScene};
 use crate::sim_robot::RobotErrorSpec;
-use crate::world_model::WorldPointModel;
+use crate::world_model::{WorldPointModel, world_covariance};
+use nalgebra::{DVector, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
 use serde::Serialize;
 
 /// What to run.
@@ -75,6 +80,10 @@ pub struct Trial {
     /// Camera parameters of the learned model within 2 sigma, and in all.
     pub covered: usize,
     pub parameters: usize,
+    /// The same for the oracle (the correlated model at the true
+    /// hyperparameters): whether the misses are the covariance's or the
+    /// learned hyperparameters'.
+    pub covered_oracle: usize,
     pub chosen: String,
     pub learned_rms: Option<f64>,
     pub learned_coherence: Option<f64>,
@@ -91,6 +100,7 @@ pub struct Cell {
     pub dfx_learned: f64,
     pub dfx_oracle: f64,
     pub coverage: f64,
+    pub coverage_oracle: f64,
     /// How often each model was chosen: fixed, uncorrelated, correlated.
     pub chosen: [usize; 3],
 }
@@ -196,16 +206,8 @@ pub fn trial(
     )?;
     let learned = calibrate_offline(&data, &config.offline)?;
     let b = &learned.calibration.bundle;
-    let mut covered = 0;
-    let mut parameters = 0;
-    for (j, t) in truth.iter().enumerate() {
-        for k in 0..10 {
-            parameters += 1;
-            if (b.cameras[j][k] - t[k]).abs() <= 2.0 * b.camera_sigma(j, k) {
-                covered += 1;
-            }
-        }
-    }
+    let (covered, parameters) = coverage(b, &truth);
+    let (covered_oracle, _) = coverage(&oracle, &truth);
     let chosen = &learned.selection.chosen;
     Ok(Trial {
         rms,
@@ -218,10 +220,68 @@ pub fn trial(
         dfx_oracle: dfx(&oracle.cameras, &truth),
         covered,
         parameters,
+        covered_oracle,
         chosen: chosen.model.name().into(),
         learned_rms: chosen.robot_rms.map(|e| e.value),
         learned_coherence: chosen.coherence.map(|e| e.value),
     })
+}
+
+/// Camera parameters within two reported standard deviations of the
+/// truth, and in all.
+pub fn coverage(b: &BundleResult, truth: &[CameraVector]) -> (usize, usize) {
+    let mut covered = 0;
+    let mut parameters = 0;
+    for (j, t) in truth.iter().enumerate() {
+        for k in 0..10 {
+            parameters += 1;
+            if (b.cameras[j][k] - t[k]).abs() <= 2.0 * b.camera_sigma(j, k) {
+                covered += 1;
+            }
+        }
+    }
+    (covered, parameters)
+}
+
+/// The covariance checked where the model is right: the arm's error is
+/// drawn from the correlated prior itself (RMS `rms`, coherence
+/// `coherence`, over the scene's own points and kinematic blocks), and the
+/// bundle is given those hyperparameters. Returns the camera parameters
+/// within 2 sigma of the truth, and in all; over many seeds the share is
+/// about 95% when the Laplace covariance is the estimator's (module docs
+/// of [`crate::bundle`]), whatever the physical arm does.
+pub fn prior_draw_coverage(
+    config: &StudyConfig,
+    rms: f64,
+    coherence: f64,
+    seed: u64,
+) -> Result<(usize, usize), CalibrationError> {
+    let mut scene = scene(config, rms, coherence, seed);
+    let model = WorldPointModel::Correlated {
+        coherence_length: coherence,
+    };
+    let blocks = scene.point_covariances();
+    let s = rms / prior_rms(&blocks);
+    let k = world_covariance(&scene.measured_points(), &blocks, model)
+        .ok_or(CalibrationError::SingularCurvature)?
+        * (s * s);
+    let l = k
+        .cholesky()
+        .ok_or(CalibrationError::CovarianceNotPositiveDefinite(
+            "world-point covariance",
+        ))?
+        .unpack();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x9e37);
+    let z = DVector::from_fn(l.nrows(), |_, _| StandardNormal.sample(&mut rng));
+    let e = l * z;
+    for (i, p) in scene.points.iter_mut().enumerate() {
+        p.truth = p.measured + Vector3::new(e[3 * i], e[3 * i + 1], e[3 * i + 2]);
+    }
+    let obs = scene.synthetic_observations(config.image_sigma, seed ^ 0x5eed);
+    let data = scene_data(&scene, &obs);
+    let start: Vec<CameraVector> = linear_seed(&data)?.iter().map(|l| l.params).collect();
+    let b = bundle(&data, &start, model, s, &config.offline.hyper.lm)?;
+    Ok(coverage(&b, &scene.true_cameras()))
 }
 
 /// Summarise trials of one cell.
@@ -246,6 +306,8 @@ pub fn cell(trials: &[Trial]) -> Cell {
         dfx_learned: mean(|t| t.dfx_learned),
         dfx_oracle: mean(|t| t.dfx_oracle),
         coverage: trials.iter().map(|t| t.covered).sum::<usize>() as f64
+            / trials.iter().map(|t| t.parameters).sum::<usize>().max(1) as f64,
+        coverage_oracle: trials.iter().map(|t| t.covered_oracle).sum::<usize>() as f64
             / trials.iter().map(|t| t.parameters).sum::<usize>().max(1) as f64,
         chosen,
     }
@@ -275,7 +337,7 @@ pub fn run(
 /// The table as Markdown, with each target's verdict.
 pub fn table_markdown(cells: &[Cell]) -> String {
     let mut s = String::from(
-        "| robot RMS mm | coherence m | fixed | uncorrelated | learned | oracle | learned/oracle | learned/best baseline | 2-sigma coverage | chosen f/u/c | targets |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| robot RMS mm | coherence m | fixed | uncorrelated | learned | oracle | learned/oracle | learned/best baseline | 2-sigma coverage | oracle's coverage | chosen f/u/c | targets |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for c in cells {
         let ok = c.meets_targets();
@@ -295,7 +357,7 @@ pub fn table_markdown(cells: &[Cell]) -> String {
             )
         };
         s.push_str(&format!(
-            "| {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.0}% | {}/{}/{} | {} |\n",
+            "| {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.0}% | {:.0}% | {}/{}/{} | {} |\n",
             c.rms * 1e3,
             c.coherence,
             c.dfx_fixed,
@@ -305,6 +367,7 @@ pub fn table_markdown(cells: &[Cell]) -> String {
             c.oracle_ratio(),
             c.baseline_ratio(),
             100.0 * c.coverage,
+            100.0 * c.coverage_oracle,
             c.chosen[0],
             c.chosen[1],
             c.chosen[2],
@@ -349,6 +412,9 @@ pub struct OutlierTrial {
     pub seed: u64,
     pub dfx_clean: f64,
     pub dfx_with_outliers: f64,
+    /// The clean observations without the planted ones: what a perfect
+    /// gate leaves.
+    pub dfx_without_planted: f64,
     pub planted: Vec<usize>,
     /// Planted outliers the gate did not report.
     pub missed: Vec<usize>,
@@ -371,11 +437,26 @@ pub fn outlier_trial(
     let clean = calibrate_offline(&scene_data(&scene, &obs), &config.offline)?;
     let (bad, planted) = plant_outliers(&obs, fraction, seed ^ 0xbad);
     let dirty = calibrate_offline(&scene_data(&scene, &bad), &config.offline)?;
-    let reported: Vec<usize> = dirty.gate.rejected.iter().map(|r| r.observation).collect();
+    let without: Vec<Observation> = obs
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !planted.contains(k))
+        .map(|(_, o)| *o)
+        .collect();
+    let reference = calibrate_offline(&scene_data(&scene, &without), &config.offline)?;
+    // Reported: by its index, and with the planted observation's camera.
+    let reported: Vec<usize> = dirty
+        .gate
+        .rejected
+        .iter()
+        .filter(|r| bad.get(r.observation).is_some_and(|o| o.camera == r.camera))
+        .map(|r| r.observation)
+        .collect();
     Ok(OutlierTrial {
         seed,
         dfx_clean: dfx(&clean.calibration.bundle.cameras, &truth),
         dfx_with_outliers: dfx(&dirty.calibration.bundle.cameras, &truth),
+        dfx_without_planted: dfx(&reference.calibration.bundle.cameras, &truth),
         missed: planted
             .iter()
             .copied()
