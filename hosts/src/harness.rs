@@ -256,6 +256,48 @@ fn sweep_stale() {
     }
 }
 
+/// A copy of the files a host announces ([`crate::RIG_FILES`]) under
+/// `root`, with one of them edited: what a host built from other dialogs
+/// would announce. Dropping it deletes the copy.
+#[derive(Debug)]
+pub struct Checkout(std::path::PathBuf);
+
+impl Checkout {
+    /// Copy the files from the workspace `root` and append a comment line
+    /// to `changed`.
+    pub fn with_change(root: &Path, changed: &str) -> std::io::Result<Checkout> {
+        let dir = std::env::temp_dir().join(format!(
+            "hosts-checkout-{}-{}",
+            std::process::id(),
+            NEXT.fetch_add(1, Ordering::SeqCst)
+        ));
+        let checkout = Checkout(dir);
+        for file in crate::RIG_FILES {
+            let to = checkout.0.join(file);
+            if let Some(parent) = to.parent() {
+                std::fs::create_dir_all(parent)?;
+            }
+            std::fs::copy(root.join(file), &to)?;
+        }
+        let path = checkout.0.join(changed);
+        let mut text = std::fs::read_to_string(&path)?;
+        text.push_str("\n! edited on this host only\n");
+        std::fs::write(&path, text)?;
+        Ok(checkout)
+    }
+
+    /// Where the copy is.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Checkout {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// A host started by a test: its stdout read line by line, its stdin open.
 /// Dropping it kills the process.
 pub struct HostProcess {

@@ -5,8 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use hosts::RIG_FILES;
-use hosts::harness::{Cluster, HostProcess, NetKind};
+use hosts::harness::{Checkout, Cluster, HostProcess, NetKind};
 
 const HOST: &str = env!("CARGO_BIN_EXE_host");
 const STARTUP: Duration = Duration::from_secs(10);
@@ -166,42 +165,13 @@ fn mail_and_request_reply_cross_hosts() {
     );
 }
 
-/// A copy of the rig's manifest files with `changed` edited.
-struct Root(PathBuf);
-
-impl Root {
-    fn with_change(changed: &str) -> Root {
-        let dir = std::env::temp_dir().join(format!(
-            "hosts-root-{}-{}",
-            std::process::id(),
-            changed.replace('/', "_")
-        ));
-        for file in RIG_FILES {
-            let to = dir.join(file);
-            std::fs::create_dir_all(to.parent().unwrap()).unwrap();
-            std::fs::copy(workspace().join(file), &to).unwrap();
-        }
-        let path = dir.join(changed);
-        let mut text = std::fs::read_to_string(&path).unwrap();
-        text.push_str("\n! edited on this host only\n");
-        std::fs::write(&path, text).unwrap();
-        Root(dir)
-    }
-}
-
-impl Drop for Root {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 #[test]
 fn a_host_with_another_dialog_is_refused_naming_the_file() {
     let cluster = cluster(2);
     let _teleop = ready(&cluster, 0, "teleop", &[]);
-    let root = Root::with_change("machines/fsm/view.fsm");
+    let root = Checkout::with_change(&workspace(), "machines/fsm/view.fsm").unwrap();
     let started = Instant::now();
-    let mut view = spawn(&cluster, 1, "view", &[0], &root.0);
+    let mut view = spawn(&cluster, 1, "view", &[0], root.path());
     let (_, line) = view
         .expect("the refusal", STARTUP, |l| l.contains(r#""kind":"error""#))
         .unwrap_or_else(|e| panic!("{e}"));

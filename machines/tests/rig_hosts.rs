@@ -15,10 +15,10 @@
 //!
 //! Every wait has a deadline: a test fails, it never hangs.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
-use hosts::harness::{Cluster, HostProcess, NetKind};
+use hosts::harness::{Checkout, Cluster, HostProcess, NetKind};
 use machines::run::outcome::{StateChange, settled_sequence};
 use machines::run::whole_rig::{self, WholeRig};
 use machines::wiring::Role;
@@ -75,6 +75,15 @@ fn start(cluster: &Cluster) -> Vec<HostProcess> {
         expect(host, "started", STARTUP);
     }
     hosts
+}
+
+/// Wait until teleop teleoperates: the operator has the deadman pressed.
+fn teleoperating(teleop: &mut HostProcess) {
+    teleop
+        .expect("teleoperation", STARTUP, |l| {
+            l.contains(r#""kind":"state""#) && l.contains(r#""to":"Position-Force""#)
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
 }
 
 fn json(line: &str) -> Value {
@@ -156,12 +165,7 @@ fn a_lost_vision_host_shows_on_the_view_and_holds_the_slave() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
     let cluster = cluster();
     let mut hosts = start(&cluster);
-    // Teleoperating: the operator has the deadman pressed.
-    hosts[0]
-        .expect("teleoperation", STARTUP, |l| {
-            l.contains(r#""kind":"state""#) && l.contains(r#""to":"Position-Force""#)
-        })
-        .unwrap_or_else(|e| panic!("{e}"));
+    teleoperating(&mut hosts[0]);
     let killed = hosts[1].kill();
     let (shown, display) = expect(&mut hosts[2], "display", SOON);
     assert_eq!(display["tracker_lost"], true, "{display}");
@@ -191,11 +195,7 @@ fn a_killed_teleop_host_is_reported_by_every_other_host_within_100_ms() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
     let cluster = cluster();
     let mut hosts = start(&cluster);
-    hosts[0]
-        .expect("teleoperation", STARTUP, |l| {
-            l.contains(r#""kind":"state""#) && l.contains(r#""to":"Position-Force""#)
-        })
-        .unwrap_or_else(|e| panic!("{e}"));
+    teleoperating(&mut hosts[0]);
     let killed = hosts[0].kill();
     for host in &mut hosts[1..] {
         let (seen, lost) = expect(host, "lost", SOON);
@@ -231,32 +231,6 @@ fn refused(cluster: &Cluster, i: usize, role: Role, extra: &[&str]) -> String {
     json(&line)["message"].as_str().unwrap_or("").to_string()
 }
 
-/// A copy of the files every host announces, with `changed` edited.
-struct Checkout(PathBuf);
-
-impl Checkout {
-    fn with_change(changed: &str) -> Checkout {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let dir = std::env::temp_dir().join(format!("rig-hosts-{}", std::process::id()));
-        for file in hosts::RIG_FILES {
-            let to = dir.join(file);
-            std::fs::create_dir_all(to.parent().unwrap()).unwrap();
-            std::fs::copy(root.join(file), &to).unwrap();
-        }
-        let path = dir.join(changed);
-        let mut text = std::fs::read_to_string(&path).unwrap();
-        text.push_str("\n! edited on this host only\n");
-        std::fs::write(&path, text).unwrap();
-        Checkout(dir)
-    }
-}
-
-impl Drop for Checkout {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 #[test]
 fn bad_deployments_are_refused_with_a_clear_message_within_two_seconds() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
@@ -273,8 +247,9 @@ fn bad_deployments_are_refused_with_a_clear_message_within_two_seconds() {
     assert!(message.contains("teleop"), "{message}");
     assert!(message.contains("already"), "{message}");
     // Dialogs that differ.
-    let checkout = Checkout::with_change("machines/fsm/view.fsm");
-    let dir = checkout.0.to_string_lossy().to_string();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let checkout = Checkout::with_change(&root, "machines/fsm/view.fsm").unwrap();
+    let dir = checkout.path().to_string_lossy().to_string();
     let message = refused(&cluster, 1, Role::View, &["--announce", &dir]);
     assert!(
         message.contains("`machines/fsm/view.fsm` differs"),

@@ -95,21 +95,15 @@ pub fn calibrate_offline(
                 let priors = robust::conditional_priors(fit, &data.world, &prior);
                 robust::swap_views(fit, data, &priors, &mut last);
             }
-            if last == keep {
-                gate.rejected = inn
-                    .into_iter()
-                    .zip(&keep)
-                    .filter(|(_, k)| !**k)
-                    .map(|((r, _), _)| r)
-                    .collect();
-                break;
-            }
             gate.rejected = inn
                 .into_iter()
                 .zip(&last)
                 .filter(|(_, k)| !**k)
                 .map(|((r, _), _)| r)
                 .collect();
+            if last == keep {
+                break;
+            }
             gate.rounds += 1;
             keep = last;
             kept = robust::kept(data, &keep);
