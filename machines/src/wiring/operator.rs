@@ -15,7 +15,7 @@ use crate::world::operator::HandMapping;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use runtime::board::{BoardReader, BoardWriter};
 use runtime::machine::{ActionResult, Ctx};
-use view::model_operator::{ModelOperator, Phase};
+use view::model_operator::{ModelOperator, OperatorCommand, Phase};
 
 fsm_macros::machine!("fsm/operator.fsm");
 
@@ -127,6 +127,29 @@ impl OperatorActions {
         });
     }
 
+    /// Where the hand holds the master for `command`. With the deadman
+    /// released the slave holds, and the hand takes the handle back to the
+    /// middle of the master's workspace, as a person does between tasks.
+    /// Pressing the deadman again re-indexes there, so the mapping starts
+    /// afresh from where the hand means the peg to be; otherwise each
+    /// re-index would leave the master further off centre, until it ran out
+    /// of its travel (an hour's soak did, after 46 tasks).
+    fn hand_for(&mut self, command: &OperatorCommand) -> HandInput {
+        if !command.deadman {
+            self.mapping.start_hand = command.hand;
+            self.shift = Vector3::zeros();
+            return HandInput::default();
+        }
+        let target = self.mapping.from_home(&command.hand);
+        HandInput {
+            offset: target.translation.vector + self.shift,
+            rotation: target.rotation,
+            deadman: true,
+            trigger: false,
+            reindex: false,
+        }
+    }
+
     fn task(&mut self, t: f64) {
         let shown = self.display.latest();
         let seen = |name: &str| {
@@ -139,14 +162,8 @@ impl OperatorActions {
         };
         if let (Some(peg), Some(hole)) = (seen("peg"), seen("hole")) {
             let command = self.model.step(&peg, &hole);
-            let target = self.mapping.from_home(&command.hand);
-            self.hand.publish(HandInput {
-                offset: target.translation.vector + self.shift,
-                rotation: target.rotation,
-                deadman: command.deadman,
-                trigger: false,
-                reindex: false,
-            });
+            let input = self.hand_for(&command);
+            self.hand.publish(input);
         }
         let phase = self.model.phase();
         let old = self.status.reader().get();
@@ -183,6 +200,44 @@ impl operator::Actions for OperatorActions {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn between_tasks_the_hand_recentres_the_master_and_the_next_press_starts_from_there() {
+        let start = Isometry3::translation(0.5, 0.1, 0.2);
+        let mapping = HandMapping {
+            start_hand: start,
+            home: Isometry3::translation(0.0, 0.0, 0.3),
+            alignment: force_reflection::alignment::Alignment::direct(0.0),
+            scale: 2.0,
+        };
+        let (_, display) = runtime::board(ViewFrame::default());
+        let (hand, _) = runtime::board(HandInput::default());
+        let (status, _) = runtime::board(OperatorStatus::default());
+        let model = ModelOperator::new(Default::default(), 1, start);
+        let mut op = OperatorActions::new(
+            model,
+            mapping,
+            Glance::default(),
+            100.0,
+            display,
+            hand,
+            status,
+        );
+        let command = |x: f64, deadman| OperatorCommand {
+            hand: Isometry3::translation(x, 0.1, 0.2),
+            phase: Phase::Insert,
+            deadman,
+        };
+        // Teleoperating 20 mm from the start: the master 10 mm off home.
+        let held = op.hand_for(&command(0.52, true));
+        assert!((held.offset.norm() - 0.01).abs() < 1e-12, "{held:?}");
+        // Released: the handle goes home, the buttons up.
+        assert_eq!(op.hand_for(&command(0.52, false)), HandInput::default());
+        // Pressed again where the hand was: the master stays home.
+        let again = op.hand_for(&command(0.52, true));
+        assert!(again.offset.norm() < 1e-12, "{again:?}");
+        assert!(again.deadman);
+    }
 
     #[test]
     fn the_glance_switches_then_moves_then_lets_go() {
