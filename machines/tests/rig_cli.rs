@@ -257,3 +257,31 @@ fn the_runtimes_warning_about_refused_realtime_reaches_the_user() {
     assert!(o.status.success(), "{e}");
     assert!(!e.contains("real-time scheduling refused"), "{e}");
 }
+
+#[test]
+fn bad_host_flags_are_refused_at_once_naming_what_is_wrong() {
+    let started = std::time::Instant::now();
+    usage_error(
+        &["--role", "camera"],
+        &["unknown role `camera`", "teleop, vision, view, world"],
+    );
+    usage_error(
+        &["--role", "view", "--connect", "10.0.0.2:7447"],
+        &["tcp/HOST:PORT", "10.0.0.2:7447"],
+    );
+    usage_error(&["--connect", "tcp/127.0.0.1:7447"], &["--role"]);
+    usage_error(&["--teleop-only", "--role", "teleop"], &["--role"]);
+    usage_error(
+        &["--cameras", "usb:0"],
+        &["render, images:DIR or v4l:DEVICE"],
+    );
+    // A role with nowhere to listen or connect.
+    let o = rig(&["--headless", "--role", "vision"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("--listen and --connect") || e.contains("--features zenoh"),
+        "{e}"
+    );
+    assert!(started.elapsed() < std::time::Duration::from_secs(10));
+}

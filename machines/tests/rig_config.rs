@@ -164,3 +164,29 @@ proptest::proptest! {
         }
     }
 }
+
+#[test]
+fn the_hosts_table_gives_each_role_its_endpoint_and_whom_to_connect_to() {
+    use machines::wiring::Role;
+    let text = "[hosts]\nteleop = \"tcp/10.0.0.1:7447\"\nvision = \"tcp/10.0.0.2:7447\"\n\
+                view = \"tcp/10.0.0.3:7447\"\nworld = \"tcp/10.0.0.4:7447\"\nprefix = \"cell2\"\n";
+    let file = config::parse(text, Path::new("t.toml")).unwrap();
+    assert_eq!(file.hosts.prefix.as_deref(), Some("cell2"));
+    let (listen, connect) = file.hosts.links_of(Role::View);
+    assert_eq!(listen, ["tcp/10.0.0.3:7447"]);
+    assert_eq!(connect, ["tcp/10.0.0.1:7447", "tcp/10.0.0.2:7447"]);
+    let (listen, connect) = file.hosts.links_of(Role::Teleop);
+    assert_eq!(listen, ["tcp/10.0.0.1:7447"]);
+    assert!(connect.is_empty());
+
+    let e = config::parse(
+        "[hosts]\ncamera = \"tcp/10.0.0.9:7447\"\n",
+        Path::new("t.toml"),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("camera"), "{e}");
+    let e = config::parse("[hosts]\nview = \"10.0.0.3\"\n", Path::new("t.toml")).unwrap_err();
+    assert_eq!(e.line, Some(2), "{e}");
+    assert_eq!(e.key.as_deref(), Some("hosts.view"), "{e}");
+    assert!(e.message.contains("tcp/HOST:PORT"), "{e}");
+}
