@@ -238,7 +238,8 @@ fn fault_plan(
 // One is made per run: the variants' sizes do not matter.
 #[allow(clippy::large_enum_variant)]
 enum Job {
-    WholeRig(whole_rig::WholeRig),
+    /// The whole rig, and rig.toml's `[hosts]` for `--role`.
+    WholeRig(whole_rig::WholeRig, machines::run::config::Hosts),
     /// The teleop controller alone, as the file says, or the tapping scenario.
     TeleopOnly(Option<RigFile>, teleop_only::Scenario),
 }
@@ -303,7 +304,8 @@ fn job(args: &RunArgs) -> Result<Job, String> {
     if let Some(slot) = &args.cameras {
         rig.cameras = slot.clone();
     }
-    Ok(Job::WholeRig(rig))
+    let hosts = file.map(|f| f.hosts).unwrap_or_default();
+    Ok(Job::WholeRig(rig, hosts))
 }
 
 /// The file at `path` chose the teleop controller alone: the whole rig's
@@ -483,13 +485,9 @@ fn run_host(
     args: &RunArgs,
     role: machines::wiring::Role,
     rig: whole_rig::WholeRig,
+    hosts: machines::run::config::Hosts,
 ) -> Result<(), String> {
     use machines::run::hosted::{self, HostedRun};
-    let file = match &args.config {
-        Some(path) => Some(machines::run::config::load(path).map_err(|e| e.to_string())?),
-        None => None,
-    };
-    let hosts = file.map(|f| f.hosts).unwrap_or_default();
     let (mut listen, mut connect) = hosts.links_of(role);
     listen.extend(args.listen.iter().cloned());
     connect.extend(args.connect.iter().cloned());
@@ -535,6 +533,7 @@ fn run_host(
     _: &RunArgs,
     role: machines::wiring::Role,
     _: whole_rig::WholeRig,
+    _: machines::run::config::Hosts,
 ) -> Result<(), String> {
     Err(format!(
         "--role {} needs the rig built with several-hosts support: \
@@ -547,14 +546,14 @@ fn run_host(
 fn run(args: &RunArgs) -> Result<(), String> {
     if let Some(role) = args.role {
         return match job(args)? {
-            Job::WholeRig(rig) => run_host(args, role, rig),
+            Job::WholeRig(rig, hosts) => run_host(args, role, rig, hosts),
             Job::TeleopOnly(..) => {
                 Err("--role runs a share of the whole rig, not the teleop-only scenario".into())
             }
         };
     }
     match job(args)? {
-        Job::WholeRig(rig) => run_whole_rig(args, rig).map(|_| ()),
+        Job::WholeRig(rig, _) => run_whole_rig(args, rig).map(|_| ()),
         Job::TeleopOnly(file, scenario) => {
             let outcome = run_teleop_only(file, scenario)?;
             finish(args, &outcome, None)

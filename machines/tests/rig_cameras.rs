@@ -36,6 +36,17 @@ fn record(dir: &Path, rig: &WholeRig, cameras: usize) {
     }
 }
 
+/// A second of the whole rig with `cameras` recorded cameras in its slot.
+fn recorded(dir: &Path, cameras: usize) -> WholeRig {
+    let mut rig = WholeRig {
+        limit_s: 1.0,
+        ..WholeRig::default()
+    };
+    record(dir, &rig, cameras);
+    rig.cameras = CameraSlot::Images(dir.to_path_buf());
+    rig
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("rig-cameras-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -53,12 +64,7 @@ fn changes(o: &machines::run::outcome::Outcome, process: &str) -> Vec<String> {
 #[test]
 fn the_rig_tracks_from_a_recorded_sequence_and_loses_its_cameras_when_it_ends() {
     let dir = scratch("sequence");
-    let mut rig = WholeRig {
-        limit_s: 1.0,
-        ..WholeRig::default()
-    };
-    record(&dir, &rig, 3);
-    rig.cameras = CameraSlot::Images(dir.clone());
+    let rig = recorded(&dir, 3);
     let outcome = whole_rig::run(&rig, |_| {}).expect("the rig runs from the sequence");
     let tracker = changes(&outcome, "tracker");
     assert!(
@@ -93,12 +99,7 @@ fn the_rig_tracks_from_a_recorded_sequence_and_loses_its_cameras_when_it_ends() 
 #[test]
 fn a_source_with_the_wrong_number_of_cameras_is_refused_before_the_run() {
     let dir = scratch("two");
-    let mut rig = WholeRig {
-        limit_s: 1.0,
-        ..WholeRig::default()
-    };
-    record(&dir, &rig, 2);
-    rig.cameras = CameraSlot::Images(dir.clone());
+    let mut rig = recorded(&dir, 2);
     let err = whole_rig::run(&rig, |_| {})
         .map(|_| ())
         .expect_err("two cameras for three are refused");

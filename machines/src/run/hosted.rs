@@ -140,10 +140,9 @@ pub fn run(h: &HostedRun, say: &mut dyn FnMut(Value)) -> Result<HostedOutcome, S
         host.wait_for(other.name(), left)
             .map_err(|e| format!("{name} host: {e}"))?;
     }
-    let mut rig = h.rig.clone();
-    rig.executor = ExecutorKind::Threads;
+    let rig = &h.rig;
     let mut built = wiring::build_with(
-        &rig,
+        rig,
         ExecutorKind::Threads,
         Crossings::on_host(role, host.clone()),
     )?;
